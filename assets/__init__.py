@@ -1,0 +1,1 @@
+"""GRITSbot model files, installed as ``robotarium_sim.assets``."""

@@ -1,0 +1,1 @@
+"""Robotarium testbed emulated in PyBullet."""
