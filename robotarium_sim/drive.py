@@ -30,7 +30,7 @@ def unicycle_to_wheels(
 def wheels_to_unicycle(
     wheel_speeds: np.ndarray, wheel_radius: float = WHEEL_RADIUS, base_length: float = BASE_LENGTH
 ) -> np.ndarray:
-    """Unicycle velocities ``(2, N)`` ``[v; w]`` produced by wheel speeds ``(2, N)`` ``[left; right]``."""
+    """Unicycle velocities ``(2, N)`` ``[v; w]`` from wheel speeds ``(2, N)`` ``[left; right]``."""
     left, right = wheel_speeds[0], wheel_speeds[1]
     return np.vstack(
         (0.5 * wheel_radius * (right + left), wheel_radius * (right - left) / base_length)

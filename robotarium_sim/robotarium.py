@@ -1,0 +1,239 @@
+"""The simulator scripts talk to: the classic ``rps.robotarium.Robotarium`` API on our backends.
+
+One control step: validate the commanded unicycle velocities, convert them to wheel speeds,
+clip them to the actuator limit (counting an actuator violation), let the backend advance
+``TIME_STEP`` seconds, read the new poses and run the testbed's safety checks.
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from robotarium_sim import constants, events
+from robotarium_sim.backends import create_backend
+from robotarium_sim.backends.base import Backend
+from robotarium_sim.drive import clip_wheel_speeds, unicycle_to_wheels
+from robotarium_sim.safety import SafetyMonitor, SafetyReport
+
+
+class Robotarium:
+    """An emulated Robotarium.
+
+    Parameters
+    ----------
+    number_of_robots : int
+        Robots to deploy; ``-1`` takes the count from ``initial_conditions``.
+    show_figure : bool
+        Draw the arena with matplotlib (off-screen when there is no display).
+    sim_in_real_time : bool
+        Pace each :meth:`step` to ``time_step`` seconds of wall time.
+    initial_conditions : numpy.ndarray, shape (3, N), optional
+        Poses ``[x; y; theta]``; empty draws them with
+        :func:`~robotarium_sim.utilities.misc.generate_initial_conditions`.
+    backend : {"pybullet", "kinematic"}
+        Physics: PyBullet (headless DIRECT mode) or exact unicycle integration.
+    seed : int or numpy.random.Generator, optional
+        Seeds the generated initial conditions.
+    gui : bool
+        Open PyBullet's window (pybullet backend only, when a display exists).
+    backend_options : mapping, optional
+        Passed to the backend, e.g. ``{"substeps": 4, "solver_iterations": 10}``.
+    """
+
+    def __init__(
+        self,
+        number_of_robots: int = -1,
+        show_figure: bool = True,
+        sim_in_real_time: bool = True,
+        initial_conditions: np.ndarray = np.array([]),  # noqa: B008 - never mutated
+        *,
+        backend: str = "pybullet",
+        seed: int | np.random.Generator | None = None,
+        gui: bool = False,
+        backend_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        poses = _initial_poses(number_of_robots, initial_conditions, seed)
+        self.number_of_robots = poses.shape[1]
+        self.show_figure = bool(show_figure)
+        self.sim_in_real_time = bool(sim_in_real_time)
+        self.initial_conditions = poses.copy()
+
+        # The reference simulator's attributes, which scripts read.
+        self.boundaries = list(constants.ARENA_BOUNDARIES_XYWH)
+        self.time_step = constants.TIME_STEP
+        self.robot_diameter = constants.ROBOT_DIAMETER
+        self.robot_radius = constants.ROBOT_RADIUS
+        self.wheel_radius = constants.WHEEL_RADIUS
+        self.base_length = constants.BASE_LENGTH
+        self.max_linear_velocity = constants.MAX_LINEAR_VELOCITY
+        self.max_angular_velocity = constants.MAX_ANGULAR_VELOCITY
+        self.max_wheel_velocity = constants.MAX_WHEEL_SPEED
+        self.collision_offset = constants.COLLISION_CHECK_OFFSET
+        self.collision_diameter = constants.COLLISION_DIAMETER
+
+        options = dict(backend_options or {})
+        if backend == "pybullet":
+            options.setdefault("gui", gui)
+        elif gui:
+            raise ValueError(f"gui=True needs backend='pybullet', got backend={backend!r}")
+        self.backend_name = backend
+        self._backend: Backend = create_backend(backend, poses, **options)
+        self.poses = self._backend.poses()
+        self.velocities = np.zeros((2, self.number_of_robots))
+        self._monitor = SafetyMonitor(self.number_of_robots)
+        events.set_listener(self._monitor.record_barrier_failure)
+
+        # The testbed alternates get_poses() and step(); scripts that break the rhythm
+        # would fail there, so they fail here too.
+        self._poses_read = False
+        self._last_step_wall_time = time.perf_counter()
+
+        self.figure = None
+        self.axes = None
+        self._view = None
+        if self.show_figure:
+            from robotarium_sim.figure import ArenaFigure
+
+            self._view = ArenaFigure(self.poses)
+            self.figure, self.axes = self._view.figure, self._view.axes
+
+    # -- the rps API ---------------------------------------------------------------------------
+
+    def get_poses(self) -> np.ndarray:
+        """Return a copy of the poses, shape ``(3, N)`` ``[x; y; theta]``.
+
+        Raises
+        ------
+        RuntimeError
+            If called twice without :meth:`step` in between, as on the testbed.
+        """
+        if self._poses_read:
+            raise RuntimeError("get_poses() can be called only once per step(); call step() first")
+        self._poses_read = True
+        return self.poses.copy()
+
+    def set_velocities(self, ids: Sequence[int] | np.ndarray, velocities: np.ndarray) -> None:
+        """Command unicycle velocities ``(2, len(ids))`` ``[v; w]`` to robots ``ids``.
+
+        Speeds beyond ``max_linear_velocity`` or ``max_angular_velocity`` are cut to the limit,
+        as the testbed does; the wheel-speed check in :meth:`step` still sees the result.
+        """
+        index = np.asarray(ids, dtype=np.int64).reshape(-1)
+        if index.size and (index.min() < 0 or index.max() >= self.number_of_robots):
+            raise ValueError(
+                f"ids must lie in [0, {self.number_of_robots - 1}], "
+                f"got {index.min()}..{index.max()}"
+            )
+        commands = np.asarray(velocities, dtype=float)
+        if commands.ndim == 1 and index.size == 1:
+            commands = commands.reshape(2, 1)
+        if commands.shape != (2, index.size):
+            raise ValueError(
+                f"velocities must have shape (2, {index.size}) for {index.size} ids, "
+                f"got {commands.shape}"
+            )
+        if not np.all(np.isfinite(commands)):
+            raise ValueError("velocities contain NaN or inf")
+        v = np.clip(commands[0], -self.max_linear_velocity, self.max_linear_velocity)
+        w = np.clip(commands[1], -self.max_angular_velocity, self.max_angular_velocity)
+        self.velocities[:, index] = np.vstack((v, w))
+
+    def step(self) -> None:
+        """Advance the testbed by one ``time_step`` with the commanded velocities.
+
+        Raises
+        ------
+        RuntimeError
+            If :meth:`get_poses` was not called since the last step, as on the testbed.
+        """
+        if not self._poses_read:
+            raise RuntimeError("call get_poses() before each step(), as on the Robotarium")
+        self._poses_read = False
+
+        wheel_speeds, exceeded = clip_wheel_speeds(unicycle_to_wheels(self.velocities))
+        self._monitor.record_command(exceeded)
+        self._backend.step(wheel_speeds)
+        self.poses = self._backend.poses()
+        self._monitor.record_poses(self.poses, self._backend.touching_pairs())
+
+        if self._view is not None:
+            self._view.update(self.poses)
+        if self.sim_in_real_time:
+            self._pace()
+
+    def call_at_scripts_end(self) -> None:
+        """Print the testbed's end-of-run report."""
+        print(self.safety_report.format(self.time_step))
+
+    #: The V2 name of :meth:`call_at_scripts_end`.
+    debug = call_at_scripts_end
+
+    # -- beyond the rps API --------------------------------------------------------------------
+
+    @property
+    def safety_report(self) -> SafetyReport:
+        """The counts so far (a snapshot; later steps do not change it)."""
+        return copy.deepcopy(self._monitor.report)
+
+    @property
+    def backend(self) -> Backend:
+        """The physics backend (for tests and tools: PyBullet client, contacts)."""
+        return self._backend
+
+    def close(self) -> None:
+        """Release the physics server and the figure. Safe to call twice."""
+        self._backend.close()
+        if self._view is not None:
+            self._view.close()
+            self._view = None
+
+    def __enter__(self) -> Robotarium:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.close()
+
+    def _pace(self) -> None:
+        remaining = self.time_step - (time.perf_counter() - self._last_step_wall_time)
+        if remaining > 0:
+            time.sleep(remaining)
+        self._last_step_wall_time = time.perf_counter()
+
+
+def _initial_poses(
+    number_of_robots: int,
+    initial_conditions: np.ndarray,
+    seed: int | np.random.Generator | None,
+) -> np.ndarray:
+    """Validated float64 initial poses ``(3, N)``."""
+    if isinstance(number_of_robots, bool) or not isinstance(number_of_robots, (int, np.integer)):
+        raise TypeError(
+            f"number_of_robots must be an integer, got {type(number_of_robots).__name__}"
+        )
+    given = np.asarray(initial_conditions, dtype=float)
+    if given.size == 0:
+        if number_of_robots <= 0:
+            raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
+        from robotarium_sim.utilities.misc import generate_initial_conditions
+
+        # The reference simulator's default placement.
+        return generate_initial_conditions(
+            int(number_of_robots), spacing=0.2, width=2.5, height=1.5, rng=seed
+        ).astype(float)
+    if number_of_robots == -1:
+        number_of_robots = given.shape[-1] if given.ndim == 2 else 0
+    if number_of_robots <= 0:
+        raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
+    if given.shape != (3, number_of_robots):
+        raise ValueError(
+            f"initial_conditions must have shape (3, {number_of_robots}) for "
+            f"number_of_robots={number_of_robots}, got {given.shape}"
+        )
+    if not np.all(np.isfinite(given)):
+        raise ValueError("initial_conditions contain NaN or inf")
+    return given.copy()

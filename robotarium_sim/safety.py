@@ -1,0 +1,167 @@
+"""The testbed's own safety checks, counted per simulator instance.
+
+Definitions follow the Robotarium: a robot whose centre leaves the arena is a boundary
+violation; two robots whose points ``COLLISION_CHECK_OFFSET`` ahead of their centres are
+closer than ``COLLISION_DIAMETER`` collide; a commanded wheel speed over the limit is an
+actuator violation (the command is then clipped). We add two physics-level counts the
+reference cannot have: bodies touching in the physics engine, and barrier certificates that
+had to brake.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from robotarium_sim.constants import (
+    ARENA,
+    COLLISION_CHECK_OFFSET,
+    COLLISION_DIAMETER,
+    TIME_STEP,
+)
+
+
+@dataclass
+class SafetyReport:
+    """What the end-of-run report says, as data.
+
+    Attributes
+    ----------
+    steps : int
+        Control steps taken.
+    boundary_violations : int
+        (robot, step) events with the robot's centre outside the arena.
+    collisions : int
+        (pair, step) events closer than the testbed's collision diameter.
+    actuator_violations : int
+        Steps in which at least one commanded wheel speed exceeded the limit.
+    body_contacts : int
+        (pair, step) events with two robot bodies touching in the physics engine.
+    barrier_failures : int
+        Certificate calls that found no safe input and braked.
+    worst_robot_boundary_steps, worst_robot_collision_steps : int
+        The figures the Robotarium prints: the most steps any single robot spent outside the
+        arena, or in collision.
+    """
+
+    steps: int = 0
+    boundary_violations: int = 0
+    collisions: int = 0
+    actuator_violations: int = 0
+    body_contacts: int = 0
+    barrier_failures: int = 0
+    worst_robot_boundary_steps: int = 0
+    worst_robot_collision_steps: int = 0
+    barrier_failure_messages: list[str] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        """True when nothing the testbed would reject happened."""
+        return not (
+            self.boundary_violations
+            or self.collisions
+            or self.actuator_violations
+            or self.body_contacts
+            or self.barrier_failures
+        )
+
+    def to_dict(self) -> dict[str, object]:
+        """Plain-JSON form (ints, strings, a bool)."""
+        data = asdict(self)
+        data["ok"] = self.ok
+        return data
+
+    def format(self, time_step: float = TIME_STEP) -> str:
+        """The report as the testbed prints it at the end of a script."""
+        lines = [
+            "##### DEBUG OUTPUT #####",
+            f"Your run of {self.steps} steps takes about "
+            f"{math.ceil(self.steps * time_step)} s of real time on the Robotarium.",
+        ]
+        findings = [
+            (self.worst_robot_boundary_steps, "iteration(s) with a robot outside the arena"),
+            (self.worst_robot_collision_steps, "iteration(s) with robots in collision"),
+            (self.actuator_violations, "iteration(s) over the wheel-speed limit (clipped)"),
+            (self.body_contacts, "robot-pair contact(s) between bodies in the physics engine"),
+            (self.barrier_failures, "barrier certificate failure(s); robots braked"),
+        ]
+        reported = [f"\t Simulation had {n} {what}." for n, what in findings if n]
+        if reported:
+            lines += reported
+        else:
+            lines.append("No errors in your simulation! Acceptance of your experiment is likely!")
+        return "\n".join(lines)
+
+
+class SafetyMonitor:
+    """Counts the testbed's safety events for one simulator instance.
+
+    Parameters
+    ----------
+    number_of_robots : int
+    arena : tuple of float
+        ``(xmin, xmax, ymin, ymax)``.
+    """
+
+    def __init__(self, number_of_robots: int, arena: tuple[float, float, float, float] = ARENA):
+        self.report = SafetyReport()
+        self._arena = arena
+        self._outside_steps = np.zeros(number_of_robots, dtype=np.int64)
+        self._collision_steps = np.zeros(number_of_robots, dtype=np.int64)
+
+    def record_command(self, wheel_limit_exceeded: np.ndarray) -> None:
+        """Count an actuator violation if any robot's command was over the limit, shape ``(N,)``."""
+        if np.any(wheel_limit_exceeded):
+            self.report.actuator_violations += 1
+
+    def record_poses(self, poses: np.ndarray, touching_pairs: np.ndarray) -> None:
+        """Check the poses after a step.
+
+        Parameters
+        ----------
+        poses : numpy.ndarray, shape (3, N)
+        touching_pairs : numpy.ndarray, shape (K, 2)
+            Robot pairs whose bodies touch, from the backend.
+        """
+        report = self.report
+        report.steps += 1
+        xmin, xmax, ymin, ymax = self._arena
+        x, y = poses[0], poses[1]
+        outside = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
+        self._outside_steps += outside
+        report.boundary_violations += int(outside.sum())
+
+        pairs = colliding_pairs(poses)
+        if len(pairs):
+            report.collisions += len(pairs)
+            self._collision_steps += np.bincount(pairs.ravel(), minlength=poses.shape[1]) > 0
+        report.body_contacts += len(touching_pairs)
+        report.worst_robot_boundary_steps = int(self._outside_steps.max(initial=0))
+        report.worst_robot_collision_steps = int(self._collision_steps.max(initial=0))
+
+    def record_barrier_failure(self, message: str) -> None:
+        """Count a certificate that braked; keep its first few messages."""
+        self.report.barrier_failures += 1
+        if len(self.report.barrier_failure_messages) < 10:
+            self.report.barrier_failure_messages.append(message)
+
+
+def colliding_pairs(poses: np.ndarray) -> np.ndarray:
+    """Pairs in collision by the testbed's definition.
+
+    Parameters
+    ----------
+    poses : numpy.ndarray, shape (3, N)
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (K, 2)
+        ``i < j`` for each pair whose check points are closer than ``COLLISION_DIAMETER``.
+    """
+    heading = np.vstack((np.cos(poses[2]), np.sin(poses[2])))
+    points = (poses[:2] + COLLISION_CHECK_OFFSET * heading).T
+    # The reference counts "closer or equal"; keep that edge.
+    return cKDTree(points).query_pairs(COLLISION_DIAMETER, output_type="ndarray")

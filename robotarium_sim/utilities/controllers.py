@@ -1,0 +1,261 @@
+"""Go-to-point and go-to-pose controllers of Robotarium scripts (``rps.utilities.controllers``).
+
+Each ``create_*`` factory takes the reference simulator's gains (same names and defaults) and
+returns a function of the robots' states and goals that gives velocities ``(2, N)``: ``[dx; dy]``
+for single integrators, ``[v; w]`` for unicycles. Everything is vectorised over robots.
+
+Departures from the reference: the CLF pose controller uses ``sin(alpha) / alpha -> 1`` where the
+reference divides by a zero angle ``alpha`` (robot heading straight at the goal gave NaN), and
+takes the polar angle as 0 when the robot sits exactly on the goal position; the hybrid pose
+controller's hysteresis flag is an optional argument updated in place instead of a mutable default.
+Bad arguments raise ``ValueError`` / ``TypeError`` naming the argument instead of ``assert``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from robotarium_sim.utilities.misc import _matrix, _real, _wrap
+
+#: ``controller(states, goals) -> velocities``, all ``(rows, N)`` arrays.
+Controller = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _limit_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
+    """Columns of ``vectors`` ``(2, N)`` scaled down to Euclidean norm at most ``limit``."""
+    norms = np.linalg.norm(vectors, axis=0)
+    over = norms > limit  # implies norms > 0, so the division below is safe
+    scale = np.ones_like(norms)
+    np.divide(limit, norms, out=scale, where=over)
+    return vectors * scale
+
+
+def create_si_position_controller(
+    x_velocity_gain: float = 1,
+    y_velocity_gain: float = 1,
+    velocity_magnitude_limit: float = 0.15,
+) -> Controller:
+    """Proportional position controller for single integrators.
+
+    ``u = diag(kx, ky) (goal - x)``, each column scaled down to norm ``velocity_magnitude_limit``
+    if longer.
+
+    Parameters
+    ----------
+    x_velocity_gain, y_velocity_gain : float
+        Positive gains on the x and y errors, 1/s.
+    velocity_magnitude_limit : float
+        Largest speed produced, m/s (non-negative).
+
+    Returns
+    -------
+    callable
+        ``si_position_controller(xi, positions)``: states ``(2, N)``, goal points ``(2, N)``
+        -> velocities ``(2, N)`` ``[dx; dy]``.
+    """
+    kx = _real("x_velocity_gain", x_velocity_gain, positive=True)
+    ky = _real("y_velocity_gain", y_velocity_gain, positive=True)
+    limit = _real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
+    gains = np.array([[kx], [ky]])
+
+    def si_position_controller(xi: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        x = _matrix("xi", xi, 2)
+        goal = _matrix("positions", positions, 2, x.shape[1])
+        return _limit_norm(gains * (goal - x), limit)
+
+    return si_position_controller
+
+
+def create_clf_unicycle_position_controller(
+    linear_velocity_gain: float = 0.8, angular_velocity_gain: float = 3
+) -> Controller:
+    """Control-Lyapunov-function position controller for unicycles.
+
+    With ``d`` the distance to the goal and ``phi`` the heading error towards it,
+    ``v = k_v d cos(phi)``, ``w = k_w d sin(phi)`` (the robot backs up to goals behind it).
+
+    Parameters
+    ----------
+    linear_velocity_gain, angular_velocity_gain : float
+        Non-negative gains ``k_v`` (1/s) and ``k_w`` (1/(m s)).
+
+    Returns
+    -------
+    callable
+        ``position_uni_clf_controller(states, positions)``: poses ``(3, N)``, goal points
+        ``(2, N)`` -> unicycle velocities ``(2, N)`` ``[v; w]``.
+    """
+    kv = _real("linear_velocity_gain", linear_velocity_gain, nonnegative=True)
+    kw = _real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
+
+    def position_uni_clf_controller(states: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        x = _matrix("states", states, 3)
+        goal = _matrix("positions", positions, 2, x.shape[1])
+        error = goal - x[:2]
+        distance = np.linalg.norm(error, axis=0)
+        # atan2(0, 0) is 0, and then distance is 0 too: no special case needed.
+        heading_error = np.arctan2(error[1], error[0]) - x[2]
+        return np.vstack(
+            (kv * distance * np.cos(heading_error), kw * distance * np.sin(heading_error))
+        )
+
+    return position_uni_clf_controller
+
+
+def create_clf_unicycle_pose_controller(
+    approach_angle_gain: float = 1,
+    desired_angle_gain: float = 2.7,
+    rotation_error_gain: float = 1,
+) -> Controller:
+    """Control-Lyapunov-function pose controller for unicycles (position and heading).
+
+    In the goal's frame, with ``e`` the distance to the goal, ``theta`` the polar angle of the goal
+    seen from the robot and ``alpha = wrap(theta - (heading - goal heading))``:
+    ``v = gamma e cos(alpha)``,
+    ``w = k alpha + gamma cos(alpha) (sin(alpha) / alpha) (alpha + h theta)``,
+    with ``sin(alpha) / alpha`` taken as its limit 1 at ``alpha = 0`` and ``theta = 0`` when the
+    robot is exactly on the goal position (the polar angle is undefined there; 0 makes the robot
+    turn to the goal heading).
+
+    Parameters
+    ----------
+    approach_angle_gain : float
+        ``gamma``, how the robot approaches the goal position.
+    desired_angle_gain : float
+        ``k``, how fast ``alpha`` is driven to zero.
+    rotation_error_gain : float
+        ``h``, weight of the polar angle (the final heading error).
+
+    Returns
+    -------
+    callable
+        ``pose_uni_clf_controller(states, poses)``: poses ``(3, N)``, goal poses ``(3, N)``
+        -> unicycle velocities ``(2, N)`` ``[v; w]`` (not saturated; the testbed clips).
+    """
+    gamma = _real("approach_angle_gain", approach_angle_gain)
+    k = _real("desired_angle_gain", desired_angle_gain)
+    h = _real("rotation_error_gain", rotation_error_gain)
+
+    def pose_uni_clf_controller(states: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        x = _matrix("states", states, 3)
+        goal = _matrix("poses", poses, 3, x.shape[1])
+        dx, dy = goal[0] - x[0], goal[1] - x[1]
+        c, s = np.cos(goal[2]), np.sin(goal[2])
+        # Goal position relative to the robot, in the goal's frame: R(-theta_goal) (p_g - p).
+        ex, ey = c * dx + s * dy, -s * dx + c * dy
+        e = np.hypot(ex, ey)
+        theta = np.where(e > 0, np.arctan2(ey, ex), 0.0)
+        alpha = _wrap(theta - (x[2] - goal[2]))
+        ca = np.cos(alpha)
+        sinc_alpha = np.sinc(alpha / np.pi)  # sin(alpha) / alpha, equal to 1 at alpha = 0
+        v = gamma * e * ca
+        w = k * alpha + gamma * ca * sinc_alpha * (alpha + h * theta)
+        return np.vstack((v, w))
+
+    return pose_uni_clf_controller
+
+
+def _si_to_uni(
+    dxi: np.ndarray, poses: np.ndarray, linear_velocity_gain: float, angular_velocity_limit: float
+) -> np.ndarray:
+    """The reference's ``create_si_to_uni_dynamics`` map (kept local so this module stands alone).
+
+    ``v = k (cos th dx + sin th dy)``,
+    ``w = limit * atan2(-sin th dx + cos th dy, v) / (pi / 2)``; as in the reference ``|w|`` can
+    reach twice ``limit`` for a target behind the robot (the testbed then clips it).
+    """
+    c, s = np.cos(poses[2]), np.sin(poses[2])
+    v = linear_velocity_gain * (c * dxi[0] + s * dxi[1])
+    w = angular_velocity_limit * np.arctan2(-s * dxi[0] + c * dxi[1], v) / (np.pi / 2)
+    return np.vstack((v, w))
+
+
+def create_hybrid_unicycle_pose_controller(
+    linear_velocity_gain: float = 1,
+    angular_velocity_gain: float = 2,
+    velocity_magnitude_limit: float = 0.15,
+    angular_velocity_limit: float = np.pi,
+    position_error: float = 0.05,
+    position_epsilon: float = 0.03,
+    rotation_error: float = 0.05,
+) -> Callable[..., np.ndarray]:
+    """Two-phase pose controller: drive to the point, then turn in place to the heading.
+
+    A robot farther than ``position_error - position_epsilon`` from its goal drives towards it
+    (single-integrator velocity ``goal - x`` capped at ``velocity_magnitude_limit``, mapped to a
+    unicycle as the reference's ``create_si_to_uni_dynamics``); otherwise, if its heading error
+    exceeds ``rotation_error``, it turns in place with ``w = angular_velocity_gain * error``;
+    otherwise it stops.
+
+    Parameters
+    ----------
+    linear_velocity_gain : float
+        Gain of the single-integrator-to-unicycle map.
+    angular_velocity_gain : float
+        Turn-in-place gain, 1/s.
+    velocity_magnitude_limit : float
+        Speed cap of the approach, m/s.
+    angular_velocity_limit : float
+        Scale of the approach's turn rate, rad/s.
+    position_error : float
+        Position tolerance, metres; a robot that is turning restarts its approach only when
+        pushed farther than this (with ``approach_state``).
+    position_epsilon : float
+        The approach continues until ``position_error - position_epsilon``.
+    rotation_error : float
+        Heading tolerance, radians.
+
+    Returns
+    -------
+    callable
+        ``pose_uni_hybrid_controller(states, poses, approach_state=None)``: poses ``(3, N)``,
+        goal poses ``(3, N)`` -> ``[v; w]`` ``(2, N)``. Without ``approach_state`` every call
+        starts in the approach phase (the reference's actual behaviour). A boolean array of shape
+        ``(N,)`` passed as ``approach_state`` carries the phase between calls: it is cleared when a
+        robot starts turning and set again when the robot is farther than ``position_error``.
+    """
+    gain_v = _real("linear_velocity_gain", linear_velocity_gain, positive=True)
+    gain_w = _real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
+    speed_cap = _real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
+    turn_scale = _real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
+    tol_p = _real("position_error", position_error, nonnegative=True)
+    eps = _real("position_epsilon", position_epsilon, nonnegative=True)
+    tol_r = _real("rotation_error", rotation_error, nonnegative=True)
+
+    def pose_uni_hybrid_controller(
+        states: np.ndarray, poses: np.ndarray, approach_state: np.ndarray | None = None
+    ) -> np.ndarray:
+        x = _matrix("states", states, 3)
+        goal = _matrix("poses", poses, 3, x.shape[1])
+        n = x.shape[1]
+        if approach_state is None:
+            approaching = np.ones(n, dtype=bool)
+        else:
+            if not isinstance(approach_state, np.ndarray) or approach_state.shape != (n,):
+                raise ValueError(
+                    f"approach_state must be a numpy array of shape ({n},); got "
+                    f"{getattr(approach_state, 'shape', type(approach_state).__name__)}"
+                )
+            approaching = approach_state.astype(bool)
+
+        error = goal[:2] - x[:2]
+        distance = np.linalg.norm(error, axis=0)
+        heading_error = _wrap(goal[2] - x[2])
+
+        drive = approaching & (distance > tol_p - eps)
+        turn = ~drive & (np.abs(heading_error) > tol_r)
+
+        dxu = np.zeros((2, n))
+        if np.any(drive):
+            dxi = _limit_norm(error[:, drive], speed_cap)
+            dxu[:, drive] = _si_to_uni(dxi, x[:, drive], gain_v, turn_scale)
+        dxu[1, turn] = gain_w * heading_error[turn]
+
+        if approach_state is not None:
+            # Robots not driving re-arm the approach only once pushed beyond the tolerance.
+            approach_state[~drive] = distance[~drive] > tol_p
+        return dxu
+
+    return pose_uni_hybrid_controller

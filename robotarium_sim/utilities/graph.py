@@ -1,0 +1,182 @@
+"""Graph Laplacians and neighbour queries of Robotarium scripts (``rps.utilities.graph``).
+
+Every Laplacian is ``L = D - A`` of a simple undirected graph: symmetric, integer-valued floats,
+rows summing to zero. Randomness comes only from the keyword ``rng`` (seed or Generator).
+Unlike the reference, ``topological_neighbors`` does not overwrite the diagonal of ``L``, agent
+indices are range-checked exactly, and the degenerate sizes (``N < 3`` for a cycle, ``N = 1``
+for a line) give the Laplacian of the simple graph they reduce to.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from robotarium_sim.utilities.misc import RngLike, _count, _index, _matrix, _real, as_generator
+
+
+def _positive_count(name: str, value: Any) -> int:
+    n = _count(name, value)
+    if n == 0:
+        raise ValueError(f"{name} must be positive; got 0")
+    return n
+
+
+def _laplacian_from_edges(n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Laplacian of the simple graph on ``n`` nodes with undirected edges ``(rows[k], cols[k])``."""
+    adjacency = np.zeros((n, n))
+    adjacency[rows, cols] = 1.0
+    adjacency[cols, rows] = 1.0
+    return np.diag(adjacency.sum(axis=1)) - adjacency
+
+
+def cycle_GL(N: int) -> np.ndarray:
+    """Laplacian of the cycle ``0 - 1 - ... - (N-1) - 0``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, N)
+        Every node has degree 2 for ``N >= 3``; ``N = 2`` gives the single edge and ``N = 1``
+        the isolated node.
+    """
+    n = _positive_count("N", N)
+    nodes = np.arange(n)
+    following = (nodes + 1) % n
+    keep = nodes != following  # N = 1: no self-loop
+    return _laplacian_from_edges(n, nodes[keep], following[keep])
+
+
+#: The V2 simulator's name for :func:`cycle_GL`.
+cycleGL = cycle_GL
+
+
+def lineGL(N: int) -> np.ndarray:
+    """Laplacian of the path ``0 - 1 - ... - (N-1)``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (N, N)
+        End nodes have degree 1, interior nodes 2 (``N = 1``: a zero matrix).
+    """
+    n = _positive_count("N", N)
+    nodes = np.arange(n - 1)
+    return _laplacian_from_edges(n, nodes, nodes + 1)
+
+
+def completeGL(N: int) -> np.ndarray:
+    """Laplacian ``N I - 1 1^T`` of the complete graph on ``N`` nodes, shape ``(N, N)``."""
+    n = _positive_count("N", N)
+    return n * np.eye(n) - np.ones((n, n))
+
+
+def _random_extra_edges(
+    gen: np.random.Generator, laplacian: np.ndarray, count: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Up to ``count`` distinct non-edges of ``laplacian`` drawn uniformly, as index arrays."""
+    rows, cols = np.nonzero(np.triu(laplacian == 0, k=1))
+    take = min(count, rows.size)
+    chosen = gen.permutation(rows.size)[:take]
+    return rows[chosen], cols[chosen]
+
+
+def random_connectedGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
+    """Laplacian of a random connected graph with ``v`` nodes and ``(v - 1) + e`` edges.
+
+    A random spanning tree (node ``i`` joins a uniformly drawn node ``j < i``) is extended by
+    ``e`` further edges drawn uniformly from the missing ones (fewer if the graph fills up).
+
+    Parameters
+    ----------
+    v : int
+        Number of nodes, positive.
+    e : int
+        Number of edges beyond the spanning tree, non-negative.
+    rng : None, int or numpy.random.Generator, keyword-only
+
+    Returns
+    -------
+    numpy.ndarray, shape (v, v)
+    """
+    n = _positive_count("v", v)
+    extra = _count("e", e)
+    gen = as_generator(rng)
+    children = np.arange(1, n)
+    # Each child i joins a uniform earlier node, so the tree is connected.
+    parents = gen.integers(0, children) if n > 1 else children
+    tree = _laplacian_from_edges(n, children, parents)
+    rows, cols = _random_extra_edges(gen, tree, extra)
+    return tree + _laplacian_from_edges(n, rows, cols)
+
+
+def randomGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
+    """Laplacian of a random graph with ``v`` nodes and ``min(e, v (v - 1) / 2)`` edges.
+
+    The edges are drawn uniformly without replacement; the graph may be disconnected.
+
+    Parameters
+    ----------
+    v : int
+        Number of nodes, positive.
+    e : int
+        Number of edges, non-negative.
+    rng : None, int or numpy.random.Generator, keyword-only
+
+    Returns
+    -------
+    numpy.ndarray, shape (v, v)
+    """
+    n = _positive_count("v", v)
+    count = _count("e", e)
+    gen = as_generator(rng)
+    rows, cols = _random_extra_edges(gen, np.zeros((n, n)), count)
+    return _laplacian_from_edges(n, rows, cols)
+
+
+def topological_neighbors(L: np.ndarray, agent: int) -> np.ndarray:
+    """Neighbours of ``agent`` in the graph of Laplacian ``L`` (nonzero off-diagonal entries).
+
+    Parameters
+    ----------
+    L : numpy.ndarray, shape (N, N)
+        Graph Laplacian; not modified.
+    agent : int
+        Node index in ``[0, N - 1]``.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (M,)
+        Indices of the neighbours, ascending.
+    """
+    lap = np.asarray(L)
+    if lap.ndim != 2 or lap.shape[0] != lap.shape[1]:
+        raise ValueError(f"L must be a square (N, N) array; got shape {lap.shape}")
+    i = _index("agent", agent, lap.shape[0])
+    row = lap[i] != 0
+    row[i] = False
+    return np.flatnonzero(row)
+
+
+def delta_disk_neighbors(poses: np.ndarray, agent: int, delta: float) -> np.ndarray:
+    """Robots within distance ``delta`` (inclusive) of ``agent``, the agent itself excluded.
+
+    Parameters
+    ----------
+    poses : numpy.ndarray, shape (3, N) or (2, N)
+        Robot poses ``[x; y; theta]`` or positions ``[x; y]``.
+    agent : int
+        Robot index in ``[0, N - 1]``.
+    delta : float
+        Radius, metres, non-negative.
+
+    Returns
+    -------
+    numpy.ndarray of int, shape (M,)
+        Indices of the robots in the disk, ascending.
+    """
+    x = _matrix("poses", poses, (3, 2))
+    i = _index("agent", agent, x.shape[1])
+    radius = _real("delta", delta, nonnegative=True)
+    near = np.linalg.norm(x[:2] - x[:2, i : i + 1], axis=0) <= radius
+    near[i] = False
+    return np.flatnonzero(near)

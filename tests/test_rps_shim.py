@@ -1,0 +1,71 @@
+"""Unmodified rps scripts run through ``robotarium-sim script``."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from robotarium_sim.cli import main
+from robotarium_sim.rps_shim import rps_aliases, run_script
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "swap_with_barriers.py"
+
+TINY_SCRIPT = """
+import numpy as np
+import rps.robotarium as robotarium
+from rps.utilities.misc import generate_initial_conditions
+import rps.utilities.transformations as transformations
+
+N = 3
+r = robotarium.Robotarium(number_of_robots=N, show_figure=True,
+                          initial_conditions=generate_initial_conditions(N, rng=1))
+print("backend", r.backend_name, "real_time", r.sim_in_real_time)
+for _ in range(20):
+    x = r.get_poses()
+    r.set_velocities(np.arange(N), np.tile([[0.05], [0.0]], (1, N)))
+    r.step()
+r.call_at_scripts_end()
+"""
+
+
+def test_aliases_exist_only_inside_the_block() -> None:
+    with rps_aliases():
+        import rps.utilities.barrier_certificates as barriers  # type: ignore[import-not-found]
+
+        from robotarium_sim.utilities import barrier_certificates
+
+        assert barriers is barrier_certificates
+    assert "rps" not in sys.modules
+    assert not any(name.startswith("rps.") for name in sys.modules)
+
+
+def test_tiny_script_runs_with_overrides(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    script = tmp_path / "tiny.py"
+    script.write_text(TINY_SCRIPT)
+    run_script(script, backend="kinematic", sim_in_real_time=False)
+    out = capsys.readouterr().out
+    assert "backend kinematic real_time False" in out
+    assert "20 steps" in out
+    assert "No errors in your simulation!" in out
+
+
+def test_missing_script_exits_with_code_2(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["script", "no/such/script.py"]) == 2
+    assert "script not found: no/such/script.py" in capsys.readouterr().err
+
+
+def test_example_script_through_the_console_command() -> None:
+    """The README's example, on the default PyBullet backend, in a fresh process."""
+    result = subprocess.run(
+        [sys.executable, "-m", "robotarium_sim.cli", "script", str(EXAMPLE), "--fast"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "##### DEBUG OUTPUT #####" in result.stdout
+    assert "No errors in your simulation!" in result.stdout

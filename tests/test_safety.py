@@ -1,0 +1,72 @@
+"""The testbed's safety checks by its own definitions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robotarium_sim.constants import COLLISION_CHECK_OFFSET, COLLISION_DIAMETER
+from robotarium_sim.safety import SafetyMonitor, SafetyReport, colliding_pairs
+
+NO_CONTACTS = np.zeros((0, 2), dtype=int)
+
+
+def test_collision_uses_points_ahead_of_the_robots() -> None:
+    # Facing each other, centres 0.18 apart: check points are 0.18 - 2 * 0.025 = 0.13 apart.
+    facing = np.array([[0.0, 0.18], [0.0, 0.0], [0.0, np.pi]])
+    assert colliding_pairs(facing).tolist() == [[0, 1]]
+    # Back to back at the same distance the check points are 0.23 apart: no collision.
+    back_to_back = np.array([[0.0, 0.18], [0.0, 0.0], [np.pi, 0.0]])
+    assert colliding_pairs(back_to_back).shape == (0, 2)
+
+
+def test_collision_threshold_is_the_testbed_diameter() -> None:
+    gap = COLLISION_DIAMETER
+    side_by_side = np.array([[0.0, 0.0], [0.0, gap - 1e-6], [0.0, 0.0]])
+    assert len(colliding_pairs(side_by_side)) == 1
+    side_by_side[1, 1] = gap + 1e-6
+    assert len(colliding_pairs(side_by_side)) == 0
+    assert COLLISION_CHECK_OFFSET == 0.025
+
+
+def test_monitor_counts_boundary_collision_and_actuator_events() -> None:
+    monitor = SafetyMonitor(3)
+    poses = np.array([[1.7, 0.0, 0.1], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # robot 0 out; 1-2 hit
+    for _ in range(4):
+        monitor.record_command(np.array([False, True, False]))
+        monitor.record_poses(poses, np.array([[1, 2]]))
+    monitor.record_command(np.zeros(3, dtype=bool))
+    report = monitor.report
+    assert report.steps == 4
+    assert report.boundary_violations == 4
+    assert report.collisions == 4
+    assert report.actuator_violations == 4
+    assert report.body_contacts == 4
+    assert report.worst_robot_boundary_steps == 4
+    assert report.worst_robot_collision_steps == 4
+    assert not report.ok
+
+
+def test_report_text_names_each_kind_of_event() -> None:
+    clean = SafetyReport(steps=100).format()
+    assert "No errors" in clean
+    assert "4 s of real time" in clean  # ceil(100 * 0.033)
+    text = SafetyReport(
+        steps=10, worst_robot_collision_steps=3, actuator_violations=2, barrier_failures=1
+    ).format()
+    assert "3 iteration(s) with robots in collision" in text
+    assert "2 iteration(s) over the wheel-speed limit" in text
+    assert "1 barrier certificate failure(s)" in text
+    assert "No errors" not in text
+
+
+def test_report_as_dict_is_plain_data() -> None:
+    data = SafetyReport(steps=2, collisions=1).to_dict()
+    assert data["collisions"] == 1
+    assert data["ok"] is False
+    assert all(isinstance(v, (int, bool, list)) for v in data.values())
+
+
+def test_monitor_without_events_is_ok() -> None:
+    monitor = SafetyMonitor(2)
+    monitor.record_poses(np.array([[-0.5, 0.5], [0.0, 0.0], [0.0, 0.0]]), NO_CONTACTS)
+    assert monitor.report.ok
