@@ -6,7 +6,6 @@ Written against the rps API only; run it on the emulated testbed with
 """
 
 import numpy as np
-
 import rps.robotarium as robotarium
 from rps.utilities.barrier_certificates import *  # noqa: F403 - the rps idiom
 from rps.utilities.misc import *  # noqa: F403

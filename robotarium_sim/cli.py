@@ -23,7 +23,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "robotarium_sim for this run only.",
     )
     script.add_argument("file", help="the script, e.g. examples/go_to_point.py")
-    script.add_argument("args", nargs=argparse.REMAINDER, help="arguments passed to the script")
+    script.add_argument(
+        "args", nargs="*", help="arguments passed to the script; put them after `--`"
+    )
     script.add_argument(
         "--backend", choices=BACKENDS, default=None, help="physics backend (default: pybullet)"
     )
@@ -60,8 +62,15 @@ def _run_script(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # Everything after `--` belongs to the script, flags included.
+    passthrough: list[str] = []
+    if "--" in argv:
+        cut = argv.index("--")
+        argv, passthrough = argv[:cut], argv[cut + 1 :]
     args = _build_parser().parse_args(argv)
     if args.command == "script":
+        args.args = [*args.args, *passthrough]
         return _run_script(args)
     raise AssertionError(f"unhandled command {args.command!r}")  # argparse guarantees choices
 

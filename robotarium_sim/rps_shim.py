@@ -75,7 +75,12 @@ def rps_aliases(**robotarium_overrides: Any) -> Iterator[None]:
     """
     saved = {name: mod for name, mod in sys.modules.items() if _is_rps(name)}
     aliases = _modules_to_alias()
-    aliases["rps.robotarium"] = _robotarium_module(**robotarium_overrides)
+    # `import rps.robotarium as r` binds the attribute of the `rps` package, so the stand-in
+    # needs a package object of its own that points at it.
+    top = types.ModuleType("rps", aliases["rps"].__doc__)
+    top.__dict__.update({k: v for k, v in aliases["rps"].__dict__.items() if k != "__name__"})
+    top.robotarium = aliases["rps.robotarium"] = _robotarium_module(**robotarium_overrides)
+    aliases["rps"] = top
     sys.modules.update(aliases)
     try:
         yield

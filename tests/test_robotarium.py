@@ -48,13 +48,15 @@ def test_initial_conditions_with_nan_are_rejected() -> None:
 
 
 def test_unknown_backend_is_rejected_with_the_valid_names() -> None:
-    with pytest.raises(ValueError, match="'bullet'.*pybullet, kinematic"):
+    with pytest.raises(ValueError, match=r"'bullet'.*pybullet, kinematic"):
         Robotarium(3, show_figure=False, initial_conditions=ROW, backend="bullet")
 
 
 def test_count_taken_from_initial_conditions_and_integers_not_truncated() -> None:
     integer_poses = np.array([[0, 1], [0, 0], [0, 0]])  # int dtype: the reference truncates
-    robotarium = Robotarium(initial_conditions=integer_poses, show_figure=False, backend="kinematic")
+    robotarium = Robotarium(
+        initial_conditions=integer_poses, show_figure=False, backend="kinematic"
+    )
     assert robotarium.number_of_robots == 2
     robotarium.get_poses()
     robotarium.set_velocities([0, 1], np.array([[0.1, 0.1], [0.0, 0.0]]))

@@ -42,7 +42,9 @@ def test_aliases_exist_only_inside_the_block() -> None:
     assert not any(name.startswith("rps.") for name in sys.modules)
 
 
-def test_tiny_script_runs_with_overrides(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_tiny_script_runs_with_overrides(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     script = tmp_path / "tiny.py"
     script.write_text(TINY_SCRIPT)
     run_script(script, backend="kinematic", sim_in_real_time=False)
@@ -69,3 +71,12 @@ def test_example_script_through_the_console_command() -> None:
     assert result.returncode == 0, result.stderr
     assert "##### DEBUG OUTPUT #####" in result.stdout
     assert "No errors in your simulation!" in result.stdout
+
+
+def test_script_arguments_after_the_separator_reach_the_script(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    script = tmp_path / "argv.py"
+    script.write_text("import sys\nprint('argv', sys.argv[1:])\n")
+    assert main(["script", str(script), "--fast", "--", "-x", "1"]) == 0
+    assert "argv ['-x', '1']" in capsys.readouterr().out

@@ -2,16 +2,24 @@
 <!--
   GRITSbot (Robotarium) for PyBullet.
 
-  Frame of base_link: origin at the midpoint of the wheel axle, x forward, z up, so that the
-  base sits 0.016 m (the wheel radius) above the ground. The base's centre of mass is at that
-  origin on purpose: PyBullet reports a base's pose at its centre of mass, and a point on the
-  axle line does not move when the body pitches onto a caster.
+  Frame of base_link: origin at the midpoint of the wheel axle, x forward, z up; it sits 0.016 m
+  (the wheel radius) above the ground. The pose point of the testbed is this origin projected
+  on the ground. PyBullet reports a base at its centre of mass; the backend converts.
+
+  The centre of mass sits 12 mm below the axle (4 mm above the ground), so the body hangs level
+  between its wheels like a pendulum and the casters, 3 mm clear of the ground, only catch hard
+  pitching. A caster that carries load all the time biases PyBullet's iterative solver (the
+  robot creeps against its wheels); this layout tracks the ideal unicycle to a fraction of a
+  percent with few solver iterations.
 
   Collision:
     body    upright cylinder, diameter 0.11 m (the testbed's robot diameter), raised 0.014 m
             off the ground, so robot-robot contact happens at 0.11 m between centres
-    casters two frictionless spheres fixed under the body, front and back (part of base_link)
-    wheels  spheres of radius 0.016 m whose ground contacts are 0.105 m apart (BASE_LENGTH)
+    casters two frictionless spheres fixed under the body, front and back (part of base_link),
+            3 mm above the ground when the body is level
+    wheels  spheres of radius 0.016 m whose ground contacts are 0.105 m apart (BASE_LENGTH);
+            their inertia stands for the motor and gearbox seen at the wheel, which also keeps
+            the wheel-to-body mass ratio kind to the solver
   Friction and collision filtering (wheels touch only the ground) are also set by the backend.
 -->
 <robot name="gritsbot">
@@ -32,7 +40,7 @@
       <spinning_friction value="0.0"/>
     </contact>
     <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <origin xyz="0 0 -0.012" rpy="0 0 0"/>
       <mass value="0.22"/>
       <!-- solid cylinder r = 0.055 m, h = 0.07 m -->
       <inertia ixx="2.56e-4" ixy="0" ixz="0" iyy="2.56e-4" iyz="0" izz="3.33e-4"/>
@@ -60,15 +68,15 @@
       </geometry>
     </collision>
     <collision>
-      <!-- front caster, 1 mm above the ground when the body is level, so the wheels carry the weight -->
-      <origin xyz="0.04 0 -0.010" rpy="0 0 0"/>
+      <!-- front caster -->
+      <origin xyz="0.04 0 -0.008" rpy="0 0 0"/>
       <geometry>
         <sphere radius="0.005"/>
       </geometry>
     </collision>
     <collision>
       <!-- back caster -->
-      <origin xyz="-0.04 0 -0.010" rpy="0 0 0"/>
+      <origin xyz="-0.04 0 -0.008" rpy="0 0 0"/>
       <geometry>
         <sphere radius="0.005"/>
       </geometry>
@@ -84,7 +92,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="1.5e-6" ixy="0" ixz="0" iyy="1.5e-6" iyz="0" izz="1.5e-6"/>
+      <inertia ixx="3e-5" ixy="0" ixz="0" iyy="3e-5" iyz="0" izz="3e-5"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
@@ -110,7 +118,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.01"/>
-      <inertia ixx="1.5e-6" ixy="0" ixz="0" iyy="1.5e-6" iyz="0" izz="1.5e-6"/>
+      <inertia ixx="3e-5" ixy="0" ixz="0" iyy="3e-5" iyz="0" izz="3e-5"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>

@@ -1,4 +1,16 @@
-"""GRITSbots as rigid multibodies in PyBullet, each backend with its own physics server."""
+"""GRITSbots as rigid multibodies in PyBullet, each backend with its own physics server.
+
+Tuning, measured against :class:`~robotarium_sim.backends.kinematic.KinematicBackend` (the
+exact unicycle) and on this project's 2-core machine:
+
+- 2 substeps of 16.5 ms and 10 solver iterations track the unicycle to well under 1 % in
+  distance and turn rate; the cost of a step is almost all per substep (solver iterations are
+  cheap here because each robot has few contact rows), about 12 ms for 200 robots.
+- A 1 mm contact-breaking threshold (Bullet's default is 20 mm, more than the wheel radius)
+  drops stale points of a rolling wheel's contact manifold; stale points act like a brake.
+- Pyramid friction instead of the friction cone: cheaper, no measurable loss here.
+- Wheels touch only the ground (collision groups); bodies touch the ground and each other.
+"""
 
 from __future__ import annotations
 
@@ -14,26 +26,41 @@ from robotarium_sim.backends.kinematic import (
     check_initial_poses,
     check_wheel_speeds,
     discs_overlapping,
+    wrap_angle,
 )
 from robotarium_sim.constants import ROBOT_DIAMETER, TIME_STEP, WHEEL_RADIUS
 from robotarium_sim.model import gritsbot_urdf
 
-#: Substeps per control step: 0.033 s / 4 = 8.25 ms of physics per substep.
-DEFAULT_SUBSTEPS = 4
+#: Physics substeps per control step (0.033 s / 2 = 16.5 ms each).
+DEFAULT_SUBSTEPS = 2
 #: Constraint-solver iterations per substep.
 DEFAULT_SOLVER_ITERATIONS = 10
-#: Bound on each wheel motor's torque, N m (about 2 N at the ground, 4x the robot's weight share).
-DEFAULT_MOTOR_TORQUE = 0.03
+#: Bound on each wheel motor's torque, N m: about 6 N at the ground, more than friction allows,
+#: so wheel speed changes take a few milliseconds.
+DEFAULT_MOTOR_TORQUE = 0.1
+#: m/s^2.
 GRAVITY = 9.81
-#: Friction of the wheel-ground contact (the ground's coefficient is 1, PyBullet multiplies).
-WHEEL_FRICTION = 1.2
+#: Friction of the ground; PyBullet multiplies it with each link's (wheels 1.2, body 0).
+GROUND_FRICTION = 1.0
+#: Engine settings besides time step and iterations; see the module notes.
+ENGINE_PARAMETERS: dict[str, float] = {
+    "contactBreakingThreshold": 0.001,
+    "enableConeFriction": 0,
+    "deterministicOverlappingPairs": 1,
+}
+URDF_FLAGS = (
+    pybullet.URDF_ENABLE_CACHED_GRAPHICS_SHAPES
+    | pybullet.URDF_USE_INERTIA_FROM_FILE
+    | pybullet.URDF_USE_IMPLICIT_CYLINDER
+)
+#: Joint names of the wheels in the URDF, left first.
+WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
-# Joint indices in the URDF.
-_LEFT, _RIGHT = 0, 1
 # Collision groups: wheels touch only the ground; bodies and casters touch the ground and bodies.
 _GROUND, _WHEEL, _BODY = 1, 2, 4
-# Candidate pairs for touching_pairs: centres closer than this may be in contact.
-_CANDIDATE_DISTANCE = ROBOT_DIAMETER + 0.01
+# Centres closer than this are asked about contact; a body tilted onto a caster reaches a little
+# beyond its radius.
+_CANDIDATE_DISTANCE = ROBOT_DIAMETER + 0.02
 
 
 def _display_available() -> bool:
@@ -46,9 +73,10 @@ class PyBulletBackend:
     """Robots simulated by PyBullet with velocity-controlled wheels.
 
     Each instance owns a private physics server (``DIRECT`` unless ``gui`` is asked for and a
-    display exists), so several backends coexist in one process and never touch PyBullet's
-    default client. The physics is deterministic: fixed substeps, deterministic overlapping
-    pairs, no sleeping.
+    display exists) and passes its id to every PyBullet call, so several backends coexist in
+    one process. The physics is deterministic: fixed substeps, deterministic overlapping pairs,
+    no sleeping; the same inputs give bit-identical poses, in one process or across processes.
+    Poses are read from PyBullet once per step, when first asked for.
 
     Parameters
     ----------
@@ -64,6 +92,13 @@ class PyBulletBackend:
         Bound on each wheel motor's torque, N m.
     gui : bool
         Open PyBullet's viewer. Falls back to ``DIRECT`` with a warning when no display exists.
+
+    Attributes
+    ----------
+    number_of_robots, time_step, substeps, solver_iterations, motor_torque
+        As given.
+    gui : bool
+        Whether the viewer really opened.
     """
 
     def __init__(
@@ -77,6 +112,7 @@ class PyBulletBackend:
         gui: bool = False,
     ) -> None:
         self._client: int | None = None
+        self._poses: np.ndarray | None = None  # read from PyBullet once per step, on demand
         poses = check_initial_poses(initial_poses)
         if not (math.isfinite(time_step) and time_step > 0):
             raise ValueError(f"time_step must be a positive number of seconds, got {time_step}")
@@ -97,32 +133,51 @@ class PyBulletBackend:
         self.gui: bool = False
 
         self._client = self._connect(gui)
+        try:
+            self._build(poses)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- construction -----------------------------------------------------------------------
+
+    def _build(self, poses: np.ndarray) -> None:
         cid = self._client
         pybullet.resetSimulation(physicsClientId=cid)
+        # Substeps are stepped one by one (numSubSteps=0), so each control step advances the
+        # physics by exactly substeps * fixedTimeStep.
         pybullet.setPhysicsEngineParameter(
             fixedTimeStep=self.time_step / self.substeps,
             numSubSteps=0,
             numSolverIterations=self.solver_iterations,
-            deterministicOverlappingPairs=1,
             physicsClientId=cid,
+            **ENGINE_PARAMETERS,
         )
         pybullet.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=cid)
         if self.gui:
             pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
-
         self._ground = self._make_ground(cid)
         self._robots = self._load_robots(cid, poses)
-        # Centre of mass in the base link's frame (all robots share the model).
-        self._com_offset = tuple(
-            pybullet.getDynamicsInfo(self._robots[0], -1, physicsClientId=cid)[3]
+        first = self._robots[0]
+        names = [
+            pybullet.getJointInfo(first, j, physicsClientId=cid)[1].decode()
+            for j in range(pybullet.getNumJoints(first, physicsClientId=cid))
+        ]
+        self._joints = [names.index(name) for name in WHEEL_JOINTS]
+        for body in self._robots:
+            for joint in self._joints:
+                pybullet.setCollisionFilterGroupMask(
+                    body, joint, _WHEEL, _GROUND, physicsClientId=cid
+                )
+        # PyBullet reports a base at its centre of mass; this is where that sits in the base
+        # link's frame, whose origin is the pose point (all robots share the model).
+        self._com_offset = np.array(
+            pybullet.getDynamicsInfo(first, -1, physicsClientId=cid)[3], dtype=np.float64
         )
-        self._joints = [_LEFT, _RIGHT]
         self._forces = [self.motor_torque, self.motor_torque]
+        self._apply(np.zeros((2, self.number_of_robots)))
         if self.gui:
             pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_RENDERING, 1, physicsClientId=cid)
-        self._hold_still()
-
-    # -- construction -----------------------------------------------------------------------
 
     def _connect(self, gui: bool) -> int:
         if gui:
@@ -169,7 +224,7 @@ class PyBulletBackend:
         pybullet.changeDynamics(
             ground,
             -1,
-            lateralFriction=1.0,
+            lateralFriction=GROUND_FRICTION,
             rollingFriction=0.0,
             spinningFriction=0.0,
             restitution=0.0,
@@ -180,18 +235,19 @@ class PyBulletBackend:
         )
         return ground
 
-    def _load_robots(self, cid: int, poses: np.ndarray) -> list[int]:
+    @staticmethod
+    def _load_robots(cid: int, poses: np.ndarray) -> list[int]:
         urdf = gritsbot_urdf()
-        flags = pybullet.URDF_ENABLE_CACHED_GRAPHICS_SHAPES | pybullet.URDF_USE_INERTIA_FROM_FILE
         robots = []
-        for x, y, theta in poses.T:
+        for x, y, theta in poses.T.tolist():
             body = pybullet.loadURDF(
                 urdf,
                 basePosition=[x, y, WHEEL_RADIUS],
                 baseOrientation=pybullet.getQuaternionFromEuler([0.0, 0.0, theta]),
-                flags=flags,
+                flags=URDF_FLAGS,
                 physicsClientId=cid,
             )
+            # A sleeping body would ignore new wheel targets.
             pybullet.changeDynamics(
                 body,
                 -1,
@@ -201,23 +257,8 @@ class PyBulletBackend:
             pybullet.setCollisionFilterGroupMask(
                 body, -1, _BODY, _GROUND | _BODY, physicsClientId=cid
             )
-            for joint in (_LEFT, _RIGHT):
-                pybullet.changeDynamics(
-                    body,
-                    joint,
-                    lateralFriction=WHEEL_FRICTION,
-                    rollingFriction=0.0,
-                    spinningFriction=0.0,
-                    physicsClientId=cid,
-                )
-                pybullet.setCollisionFilterGroupMask(
-                    body, joint, _WHEEL, _GROUND, physicsClientId=cid
-                )
             robots.append(body)
         return robots
-
-    def _hold_still(self) -> None:
-        self._apply(np.zeros((2, self.number_of_robots)))
 
     # -- Backend protocol ---------------------------------------------------------------------
 
@@ -251,33 +292,36 @@ class PyBulletBackend:
         cid = self._client
         for _ in range(self.substeps):
             pybullet.stepSimulation(physicsClientId=cid)
+        self._poses = None
 
     def poses(self) -> np.ndarray:
         """Poses ``(3, N)`` ``[x; y; theta]`` read from the bodies, theta in ``(-pi, pi]``."""
         self._require_open()
+        if self._poses is None:
+            self._poses = self._read_poses()
+        return self._poses.copy()
+
+    def _read_poses(self) -> np.ndarray:
         cid = self._client
         get = pybullet.getBasePositionAndOrientation
-        raw = np.array([sum(get(body, physicsClientId=cid), ()) for body in self._robots]).T
-        x, y, z, qx, qy, qz, qw = raw
-        # First column of the rotation matrix; its angle in the plane is the yaw, computed
-        # directly from the quaternion (no Euler conversion).
-        c0 = 1.0 - 2.0 * (qy * qy + qz * qz)
-        c1 = 2.0 * (qx * qy + qw * qz)
-        out = np.empty((3, self.number_of_robots))
-        out[2] = np.arctan2(c1, c0)
+        rows = []
+        for body in self._robots:
+            position, orientation = get(body, physicsClientId=cid)
+            rows.append((*position, *orientation))
+        x, y, _, qx, qy, qz, qw = np.array(rows).T
+        # Rows 0 and 1 of the rotation matrix, straight from the quaternion; the yaw is the
+        # heading of its first column (no Euler conversion).
+        r00 = 1.0 - 2.0 * (qy * qy + qz * qz)
+        r10 = 2.0 * (qx * qy + qw * qz)
+        r01 = 2.0 * (qx * qy - qw * qz)
+        r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
+        r02 = 2.0 * (qx * qz + qw * qy)
+        r12 = 2.0 * (qy * qz - qw * qx)
         ox, oy, oz = self._com_offset
-        if ox == 0.0 and oy == 0.0 and oz == 0.0:
-            out[0], out[1] = x, y
-        else:
-            # PyBullet reports the centre of mass; the pose point is the base link's origin.
-            c2 = 2.0 * (qx * qz - qw * qy)
-            r01 = 2.0 * (qx * qy - qw * qz)
-            r02 = 2.0 * (qx * qz + qw * qy)
-            r11 = 1.0 - 2.0 * (qx * qx + qz * qz)
-            r12 = 2.0 * (qy * qz - qw * qx)
-            out[0] = x - (c0 * ox + r01 * oy + r02 * oz)
-            out[1] = y - (c1 * ox + r11 * oy + r12 * oz)
-            del c2
+        out = np.empty((3, self.number_of_robots))
+        out[0] = x - (r00 * ox + r01 * oy + r02 * oz)
+        out[1] = y - (r10 * ox + r11 * oy + r12 * oz)
+        out[2] = wrap_angle(np.arctan2(r10, r00))
         return out
 
     def touching_pairs(self) -> np.ndarray:
@@ -286,7 +330,9 @@ class PyBulletBackend:
         self._require_open()
         cid = self._client
         # Only robots whose centres are near can touch; asking PyBullet for all N^2 pairs is slow.
-        candidates = discs_overlapping(self.poses()[:2], _CANDIDATE_DISTANCE)
+        if self._poses is None:
+            self._poses = self._read_poses()
+        candidates = discs_overlapping(self._poses[:2], _CANDIDATE_DISTANCE)
         found = []
         for i, j in candidates.tolist():
             points = pybullet.getContactPoints(

@@ -22,6 +22,9 @@ from robotarium_sim.utilities.misc import _matrix, _real, _wrap
 #: ``controller(states, goals) -> velocities``, all ``(rows, N)`` arrays.
 Controller = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
+#: Distance (m) under which the CLF pose controller counts a robot as on its goal position.
+_ON_GOAL = 1e-9
+
 
 def _limit_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
     """Columns of ``vectors`` ``(2, N)`` scaled down to Euclidean norm at most ``limit``."""
@@ -116,8 +119,8 @@ def create_clf_unicycle_pose_controller(
     ``v = gamma e cos(alpha)``,
     ``w = k alpha + gamma cos(alpha) (sin(alpha) / alpha) (alpha + h theta)``,
     with ``sin(alpha) / alpha`` taken as its limit 1 at ``alpha = 0`` and ``theta = 0`` when the
-    robot is exactly on the goal position (the polar angle is undefined there; 0 makes the robot
-    turn to the goal heading).
+    robot is on the goal position (``e`` below 1e-9 m: the polar angle is undefined there, or
+    rounding noise, and 0 makes the robot turn to the goal heading and stay).
 
     Parameters
     ----------
@@ -146,7 +149,11 @@ def create_clf_unicycle_pose_controller(
         # Goal position relative to the robot, in the goal's frame: R(-theta_goal) (p_g - p).
         ex, ey = c * dx + s * dy, -s * dx + c * dy
         e = np.hypot(ex, ey)
-        theta = np.where(e > 0, np.arctan2(ey, ex), 0.0)
+        # Below a nanometre the polar angle is rounding noise: count the robot as on the goal
+        # (e = 0, theta = 0) so that it only turns to the goal heading instead of wandering.
+        on_goal = e <= _ON_GOAL
+        e = np.where(on_goal, 0.0, e)
+        theta = np.where(on_goal, 0.0, np.arctan2(ey, ex))
         alpha = _wrap(theta - (x[2] - goal[2]))
         ca = np.cos(alpha)
         sinc_alpha = np.sinc(alpha / np.pi)  # sin(alpha) / alpha, equal to 1 at alpha = 0

@@ -1,4 +1,4 @@
-"""Helpers of Robotarium scripts: initial conditions, goal checks, plot sizes (``rps.utilities.misc``).
+"""Robotarium script helpers: initial conditions, goal checks, plot sizes (``rps.utilities.misc``).
 
 Names, arguments and return conventions follow the classic rps simulator so that scripts run
 unchanged. Differences, all deliberate:
@@ -22,8 +22,8 @@ import numpy as np
 
 RngLike = int | np.random.Generator | None
 
-# Relative slack when counting how many grid steps fit in a length: 3 / 0.3 is 9.999999999999998
-# in floating point, and 11 points 0.3 m apart do fit in 3 m.
+# Relative slack when counting how many grid steps fit in a length: 1.2 / 0.4 is 2.9999999999999996
+# in floating point, and 4 points 0.4 m apart do fit in 1.2 m.
 _GRID_SLACK = 1e-9
 
 
@@ -169,7 +169,7 @@ def at_pose(
     position_error: float = 0.05,
     rotation_error: float = 0.2,
 ) -> tuple[np.ndarray]:
-    """Robots within ``position_error`` of their goal position and ``rotation_error`` of its heading.
+    """Robots within ``position_error`` of their goal position and ``rotation_error`` of its angle.
 
     Parameters
     ----------

@@ -1,0 +1,426 @@
+"""Exact cells on a rectangle: multiplicatively weighted (MW), power and standard Voronoi.
+
+Every cell is ``D`` intersected with one region per other robot: a disk, a disk complement or
+a half-plane. Its boundary lies on the rectangle's four edges and on the bisectors with the
+other robots. Each candidate curve is split at its crossings with the others; a sub-piece
+lies on the cell's boundary iff its midpoint satisfies every other constraint (its own curve
+holds it with equality, and its left side is the cell's side by construction). No planar
+arrangement is built.
+
+Bisectors of robot i against robot j (``d = |p_j - p_i|``, ``n = (p_j - p_i) / d``), all
+written with the cell of i on their left (`coverage_policies.exact.curves`):
+
+- MW (``|q - p_i| / v_i <= |q - p_j| / v_j``): the Apollonius circle of Lemma 1, anchored at
+  the point dividing ``p_i p_j`` in the ratio ``v_i : v_j``, with curvature
+  ``(v_j^2 - v_i^2) / (v_i v_j d)``: positive (i owns the disk, Lemma 2) when j is faster,
+  negative (i owns the outside) when j is slower, zero (a line) for equal speeds.
+- power (``|q - p_i|^2 - w_i^2 <= |q - p_j|^2 - w_j^2``): the line through
+  ``p_i + n (d^2 + w_i^2 - w_j^2) / (2 d)`` normal to ``n``. Voronoi is ``w = 0``.
+
+Far robots are dropped safely first: on a coarse grid the lower envelope ``F`` of the robots'
+costs is bounded above (with the Lipschitz slack between nodes) by ``F_up``; the cell of i
+lies in the disk ``|q - p_i| <= rho_i`` (``rho_i = v_i F_up`` for MW,
+``sqrt(F_up + w_i^2)`` for power), and robot j can bound it only if
+``|p_i - p_j| <= rho_i + rho_j``. The midpoint test adds ``|q - p_i| <= rho_i``, which stands
+in for all dropped constraints.
+
+Coincident robots: the dominant one (fastest; largest power weight; then lowest index) takes
+the shared region, the others get empty cells.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy import sparse
+
+from coverage_policies.exact import curves
+from coverage_policies.exact.boundary import (
+    EDGE_BOTTOM,
+    EDGE_LEFT,
+    EDGE_RIGHT,
+    EDGE_TOP,
+    CellBoundary,
+    empty_boundary,
+)
+from robotarium_sim.constants import ARENA
+
+FloatArray = NDArray[np.float64]
+Kind = Literal["voronoi", "power", "mw"]
+KINDS = ("voronoi", "power", "mw")
+
+#: Robots closer than this (times the domain's diagonal) count as coincident.
+COINCIDENT_TOL = 1e-12
+#: A midpoint this close (times the diagonal) to another curve, at the quarter points too,
+#: means the two curves coincide.
+COINCIDENT_CURVE_TOL = 1e-10
+#: Sub-pieces shorter than this (times the diagonal) are dropped: repeated split points.
+MIN_PIECE = 1e-14
+#: Nodes across the longer side of the pruning grid: at least GRID_NODES, and
+#: GRID_NODES_PER_ROOT_N * sqrt(N) for many robots (a finer grid prunes more neighbours).
+GRID_NODES = 32
+GRID_NODES_PER_ROOT_N = 6
+#: Budget of array elements per chunk of cells in the midpoint test.
+CHUNK_ELEMENTS = 1_500_000
+
+
+def check_positions(positions: ArrayLike) -> FloatArray:
+    """Robot positions as a float ``(N, 2)`` array, N >= 1, finite."""
+    p = np.array(positions, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] == 0:
+        raise ValueError(f"positions must have shape (N, 2) with N >= 1, got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("positions must be finite")
+    return p
+
+
+def check_domain(domain: Iterable[float] | None) -> tuple[float, float, float, float]:
+    """``(xmin, xmax, ymin, ymax)`` from a 4-sequence (or a ``Domain``); the arena if None."""
+    values = ARENA if domain is None else tuple(float(v) for v in domain)
+    if len(values) != 4:
+        raise ValueError(f"domain must be (xmin, xmax, ymin, ymax), got {values!r}")
+    xmin, xmax, ymin, ymax = values
+    if not all(math.isfinite(v) for v in values) or not (xmin < xmax and ymin < ymax):
+        raise ValueError(f"domain must be finite with xmin < xmax and ymin < ymax, got {values!r}")
+    return xmin, xmax, ymin, ymax
+
+
+def check_weights(kind: str, weights: ArrayLike | None, n: int) -> FloatArray:
+    """Per-robot weights for ``kind``: speeds (> 0) for "mw", w_i for "power", zeros for
+    "voronoi" (which ignores ``weights``)."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    if kind == "voronoi":
+        return np.zeros(n)
+    name = "speeds" if kind == "mw" else "weights"
+    if weights is None:
+        raise ValueError(f"{name} are required for kind {kind!r}")
+    w = np.array(weights, dtype=float)
+    if w.ndim == 0:
+        w = np.full(n, float(w))
+    if w.shape != (n,):
+        raise ValueError(f"{name} must have shape ({n},) to match positions, got {w.shape}")
+    if not np.all(np.isfinite(w)):
+        raise ValueError(f"{name} must be finite, got {w.tolist()}")
+    if kind == "mw" and np.any(w <= 0):
+        raise ValueError(f"speeds must be positive, got {w.tolist()}")
+    return w
+
+
+def _dominated(p: FloatArray, strength: FloatArray, tol: float) -> NDArray[np.bool_]:
+    """Robots sharing their position with a stronger one (or an equal one of lower index)."""
+    n = p.shape[0]
+    d = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+    idx = np.arange(n)
+    stronger = (strength[None, :] > strength[:, None]) | (
+        (strength[None, :] == strength[:, None]) & (idx[None, :] < idx[:, None])
+    )
+    return np.any((d <= tol) & stronger & (idx[None, :] != idx[:, None]), axis=1)
+
+
+def _costs(p: FloatArray, kind: str, w: FloatArray, q: FloatArray) -> FloatArray:
+    """Each robot's cost at points ``q`` ``(Q, 2)``: ``(N, Q)``; the cell is its argmin."""
+    dist = np.hypot(q[None, :, 0] - p[:, None, 0], q[None, :, 1] - p[:, None, 1])
+    if kind == "mw":
+        return dist / w[:, None]
+    return dist**2 - w[:, None] ** 2
+
+
+def _reach(
+    p: FloatArray, kind: str, w: FloatArray, active: NDArray[np.bool_], dom: tuple[float, ...]
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Radii ``rho`` (N,) with each cell inside ``|q - p_i| <= rho_i`` (-inf for a cell that
+    is empty or a robot that is inactive), and which pairs of robots may share a boundary
+    ``(N, N)``.
+
+    On a grid whose nodes are within ``delta`` of every point of the rectangle, robot i is a
+    candidate at node g if its cost there is within the Lipschitz slack of the lowest cost, so
+    that every point of its cell has a candidate node within ``delta``; then
+    ``rho_i = max |g - p_i| + delta`` over those nodes.
+    """
+    xmin, xmax, ymin, ymax = dom
+    width, height = xmax - xmin, ymax - ymin
+    ids = np.flatnonzero(active)
+    across = max(GRID_NODES, int(GRID_NODES_PER_ROOT_N * math.sqrt(ids.size)))
+    step = max(width, height) / across
+    nx = math.ceil(width / step) + 1
+    ny = math.ceil(height / step) + 1
+    gx, gy = np.meshgrid(np.linspace(xmin, xmax, nx), np.linspace(ymin, ymax, ny))
+    g = np.stack([gx.ravel(), gy.ravel()], axis=-1)
+    delta = 0.5 * math.hypot(width / (nx - 1), height / (ny - 1))
+    pa, wa = p[ids], w[ids]
+    dist = np.hypot(g[None, :, 0] - pa[:, None, 0], g[None, :, 1] - pa[:, None, 1])  # (Na, G)
+    cost = _costs(pa, kind, wa, g)
+    best = np.argmin(cost, axis=0)
+    cols = np.arange(g.shape[0])
+    low = cost[best, cols]
+    if kind == "mw":
+        # F(q) <= F(g) + delta / v_best and t_i(g) <= t_i(q) + delta / v_i.
+        slack = delta / wa[best][None, :] + delta / wa[:, None]
+    else:
+        # F(q) <= F(g) + 2 delta |g - p_best| + delta^2 and
+        # f_i(g) <= f_i(q) + 2 delta (|g - p_i| + delta) + delta^2.
+        slack = 2.0 * delta * (dist[best, cols][None, :] + dist + delta) + 2.0 * delta**2
+    scale = np.abs(cost).max() + 1.0
+    candidate = cost <= low[None, :] + slack * (1.0 + 1e-9) + 1e-12 * scale
+    reach = np.where(candidate, dist, -np.inf).max(axis=1)
+    diag = math.hypot(width, height)
+    rho = np.full(p.shape[0], -np.inf)
+    finite = np.isfinite(reach)
+    rho[ids[finite]] = (reach[finite] + delta) * (1.0 + 1e-9) + 1e-12 * diag
+    # A point on the boundary of cells i and j lies in both, so its nearest node is a
+    # candidate of both: robots without a common candidate node cannot share a boundary.
+    share = sparse.csr_matrix(candidate)
+    common = (share @ share.T).toarray() > 0
+    near = np.zeros((p.shape[0], p.shape[0]), dtype=bool)
+    near[np.ix_(ids, ids)] = common
+    np.fill_diagonal(near, False)
+    return rho, near
+
+
+def _edge_curves(dom: tuple[float, ...]) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+    """Anchors (4, 2), tangents (4, 2) and labels (4,) of the edges, interior on the left."""
+    xmin, xmax, ymin, ymax = dom
+    xm, ym = 0.5 * (xmin + xmax), 0.5 * (ymin + ymax)
+    anchor = np.array([[xmin, ym], [xm, ymin], [xmax, ym], [xm, ymax]])
+    tangent = np.array([[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    labels = np.array([EDGE_LEFT, EDGE_BOTTOM, EDGE_RIGHT, EDGE_TOP], dtype=np.intp)
+    return anchor, tangent, labels
+
+
+def _bisectors(
+    p: FloatArray, kind: str, w: FloatArray, i: NDArray[np.intp], j: NDArray[np.intp]
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Anchors (J, 2), tangents (J, 2), curvatures (J,) of the bisectors of pairs (i, j)
+    ``(J,)``, the cell of i on their left."""
+    diff = p[j] - p[i]
+    d = np.hypot(diff[:, 0], diff[:, 1])
+    n = diff / d[:, None]
+    if kind == "mw":
+        vi, vj = w[i], w[j]
+        anchor = p[i] + n * (d * vi / (vi + vj))[:, None]
+        kappa = (vj - vi) * (vj + vi) / (vi * vj * d)
+    else:
+        anchor = p[i] + n * ((d * d + w[i] ** 2 - w[j] ** 2) / (2.0 * d))[:, None]
+        kappa = np.zeros(j.size)
+    nu = -n  # towards p_i: the cell's side
+    tangent = np.stack([nu[:, 1], -nu[:, 0]], axis=-1)  # rot90(tangent) == nu
+    return anchor, tangent, kappa
+
+
+def build_cells(
+    positions: ArrayLike,
+    kind: Kind,
+    weights: ArrayLike | None = None,
+    domain: Iterable[float] | None = None,
+) -> list[CellBoundary]:
+    """Exact cells of all robots on the rectangle ``domain``.
+
+    Parameters
+    ----------
+    positions : ``(N, 2)`` robot positions.
+    kind : ``"mw"`` (``weights`` are the speeds ``v_i > 0``), ``"power"`` (``weights`` are
+        ``w_i`` in ``|q - p_i|^2 - w_i^2``) or ``"voronoi"`` (``weights`` ignored).
+    domain : ``(xmin, xmax, ymin, ymax)``; the Robotarium arena if None.
+
+    Returns
+    -------
+    One `CellBoundary` per robot, in robot order (empty ones included).
+    """
+    p = check_positions(positions)
+    w = check_weights(kind, weights, p.shape[0])
+    dom = check_domain(domain)
+    n = p.shape[0]
+    diag = math.hypot(dom[1] - dom[0], dom[3] - dom[2])
+    strength = w if kind == "mw" else w**2
+    active = ~_dominated(p, strength, COINCIDENT_TOL * diag)
+    rho, near = _reach(p, kind, w, active, dom)
+    live = np.isfinite(rho)
+    dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+    near &= (dist <= rho[:, None] + rho[None, :]) & live[:, None] & live[None, :]
+
+    cells = [empty_boundary(i) for i in range(n)]
+    # Cells by decreasing number of curves, chunked so that padding to the chunk's largest
+    # count wastes little (a chunk stops where the count falls below 2/3 of its first).
+    curves_of = 4 + near.sum(axis=1)
+    order = sorted(np.flatnonzero(live), key=lambda i: -int(curves_of[i]))
+    start = 0
+    while start < len(order):
+        k_max = int(curves_of[order[start]])
+        count = max(1, CHUNK_ELEMENTS // (2 * k_max**3))
+        chunk = order[start : start + count]
+        chunk = [i for i in chunk if 3 * curves_of[i] >= 2 * k_max]
+        start += len(chunk)
+        for cell in _chunk_cells(p, kind, w, rho, near, active, chunk, k_max, dom, diag):
+            cells[cell.robot] = cell
+    return cells
+
+
+def _chunk_cells(
+    p: FloatArray,
+    kind: str,
+    w: FloatArray,
+    rho: FloatArray,
+    near: NDArray[np.bool_],
+    active: NDArray[np.bool_],
+    chunk: list[int],
+    k_max: int,
+    dom: tuple[float, ...],
+    diag: float,
+) -> list[CellBoundary]:
+    """Cells of the robots in ``chunk``, their curves padded to ``k_max``."""
+    c = len(chunk)
+    anchor = np.zeros((c, k_max, 2))
+    tangent = np.zeros((c, k_max, 2))
+    tangent[..., 0] = 1.0
+    kappa = np.zeros((c, k_max))
+    labels = np.full((c, k_max), -99, dtype=np.intp)
+    valid = np.zeros((c, k_max), dtype=bool)
+    e_anchor, e_tangent, e_labels = _edge_curves(dom)
+    anchor[:, :4], tangent[:, :4], labels[:, :4] = e_anchor, e_tangent, e_labels
+    rows, js = np.nonzero(near[chunk])
+    first = np.searchsorted(rows, np.arange(c))
+    slot = 4 + np.arange(rows.size) - first[rows]
+    i = np.asarray(chunk, dtype=np.intp)[rows]
+    anchor[rows, slot], tangent[rows, slot], kappa[rows, slot] = _bisectors(p, kind, w, i, js)
+    labels[rows, slot] = js
+    valid[:, :4] = True
+    valid[rows, slot] = True
+
+    # Split points: crossings of every pair, solved on the lower-indexed curve.
+    s_a, s_b = curves.intersect(
+        anchor[:, :, None, :],
+        tangent[:, :, None, :],
+        kappa[:, :, None],
+        anchor[:, None, :, :],
+        tangent[:, None, :, :],
+        kappa[:, None, :],
+    )
+    kk = np.arange(k_max)
+    upper = (kk[:, None] < kk[None, :])[None, :, :, None]
+    splits = np.where(upper, s_a, s_b.transpose(0, 2, 1, 3))
+    pair_ok = valid[:, :, None] & valid[:, None, :] & (kk[:, None] != kk[None, :])[None]
+    splits = np.where(pair_ok[..., None], splits, np.nan).reshape(c, k_max, 2 * k_max)
+    per = curves.period(kappa)
+    closed = np.isfinite(per)
+    per_safe = np.where(closed, per, 1.0)[..., None]
+    wrapped = splits - per_safe * np.floor(splits / per_safe + 0.5)
+    splits = np.where(closed[..., None], wrapped, splits)
+    srt = np.sort(splits, axis=-1)  # NaN last
+    count = np.sum(np.isfinite(srt), axis=-1)
+    srt = srt[..., : max(1, int(count.max()))]
+
+    starts = srt
+    stops = np.concatenate([srt[..., 1:], np.full((c, k_max, 1), np.nan)], axis=-1)
+    rows, cols = np.nonzero(closed & valid & (count > 0))
+    last = count[rows, cols] - 1
+    stops[rows, cols, last] = srt[rows, cols, 0] + per[rows, cols]
+    rows, cols = np.nonzero(closed & valid & (count == 0))
+    starts[rows, cols, 0] = -0.5 * per[rows, cols]
+    stops[rows, cols, 0] = 0.5 * per[rows, cols]
+    with np.errstate(invalid="ignore"):
+        ok = (
+            np.isfinite(starts)
+            & np.isfinite(stops)
+            & (stops - starts > MIN_PIECE * diag)
+            & valid[..., None]
+        )
+    starts = np.where(ok, starts, 0.0)
+    stops = np.where(ok, stops, 0.0)
+
+    # Cheap tests first (the rectangle and the disk of reach), then every curve of the cell.
+    ci, ki, mi = np.nonzero(ok)
+    s0, s1 = starts[ci, ki, mi], stops[ci, ki, mi]
+    mid = 0.5 * (s0 + s1)
+    q_mid = curves.points(anchor[ci, ki], tangent[ci, ki], kappa[ci, ki], mid)
+    xmin, xmax, ymin, ymax = dom
+    tie_tol = COINCIDENT_CURVE_TOL * diag
+    own = np.asarray(chunk, dtype=np.intp)[ci]
+    pre = (
+        (q_mid[:, 0] >= xmin - tie_tol)
+        & (q_mid[:, 0] <= xmax + tie_tol)
+        & (q_mid[:, 1] >= ymin - tie_tol)
+        & (q_mid[:, 1] <= ymax + tie_tol)
+        & (np.hypot(q_mid[:, 0] - p[own, 0], q_mid[:, 1] - p[own, 1]) <= rho[own])
+    )
+    ci, ki, s0, s1, mid, q_mid, own = (a[pre] for a in (ci, ki, s0, s1, mid, q_mid, own))
+    h = curves.side(anchor[ci], tangent[ci], kappa[ci], q_mid[:, None, :])  # (Q, K)
+    passes = h > 0
+    small = np.abs(h) <= tie_tol
+    if np.any(small):
+        qi, li = np.nonzero(small)
+        cq, kq = ci[qi], ki[qi]
+        length = s1[qi] - s0[qi]
+        coincident = np.ones(qi.size, dtype=bool)
+        clearest = np.zeros(qi.size)  # H at the quarter point farthest from the other curve
+        for frac in (0.25, 0.75):
+            q = curves.points(
+                anchor[cq, kq], tangent[cq, kq], kappa[cq, kq], s0[qi] + frac * length
+            )
+            hq = curves.side(anchor[cq, li], tangent[cq, li], kappa[cq, li], q)
+            coincident &= np.abs(hq) <= tie_tol
+            clearest = np.where(np.abs(hq) > np.abs(clearest), hq, clearest)
+        grad = curves.side_gradient(anchor[cq, li], tangent[cq, li], kappa[cq, li], q_mid[qi])
+        normal = curves.rot90(curves.tangents(tangent[cq, kq], kappa[cq, kq], mid[qi]))
+        same = np.sum(grad * normal, axis=-1) > 0
+        # Coincident curves with the same side: the piece is kept on the lowest-indexed one.
+        # Otherwise the other curve only touches (or nearly touches) the piece near its
+        # midpoint without crossing it, so any other point of the piece decides.
+        passes[qi, li] = np.where(coincident, same & (li > kq), clearest > 0)
+    ignore = ~valid[ci] | (kk[None, :] == ki[:, None])
+    keep = np.all(passes | ignore, axis=-1)
+    ci, ki, s0, s1, q_mid, own = (a[keep] for a in (ci, ki, s0, s1, q_mid, own))
+    # The dropped robots hold strictly at every point of the cell; check them at the survivors.
+    if ci.size:
+        others = active[None, :] & ~near[own]
+        others[np.arange(own.size), own] = False
+        cost = _costs(p, kind, w, q_mid)  # (N, Q)
+        mine = cost[own, np.arange(own.size)]
+        beaten = np.any(others.T & (cost < mine[None, :]), axis=0)
+        ci, ki, s0, s1 = (a[~beaten] for a in (ci, ki, s0, s1))
+
+    out = []
+    bounds = np.searchsorted(ci, np.arange(c + 1))
+    for r, i in enumerate(chunk):
+        sl = slice(bounds[r], bounds[r + 1])
+        kc = ki[sl]
+        out.append(
+            CellBoundary(
+                robot=int(i),
+                anchor=anchor[r, kc],
+                tangent=tangent[r, kc],
+                curvature=kappa[r, kc],
+                start=s0[sl],
+                stop=s1[sl],
+                neighbor=labels[r, kc],
+            )
+        )
+    return out
+
+
+def mw_cells(
+    positions: ArrayLike, speeds: ArrayLike, domain: Iterable[float] | None = None
+) -> list[CellBoundary]:
+    """Multiplicatively weighted Voronoi cells ``|q - p_i| / v_i <= |q - p_j| / v_j``.
+
+    ``positions`` ``(N, 2)``, ``speeds`` ``(N,)`` positive; see `build_cells`.
+    """
+    return build_cells(positions, "mw", speeds, domain)
+
+
+def power_cells(
+    positions: ArrayLike, weights: ArrayLike, domain: Iterable[float] | None = None
+) -> list[CellBoundary]:
+    """Power cells ``|q - p_i|^2 - w_i^2 <= |q - p_j|^2 - w_j^2`` (convex polygons)."""
+    return build_cells(positions, "power", weights, domain)
+
+
+def voronoi_cells(
+    positions: ArrayLike, domain: Iterable[float] | None = None
+) -> list[CellBoundary]:
+    """Standard Voronoi cells (convex polygons)."""
+    return build_cells(positions, "voronoi", None, domain)

@@ -1,0 +1,84 @@
+"""Public entry point: mass and centroid of every robot's cell."""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from coverage_policies.densities import Density, as_density
+from coverage_policies.domain import PAPER_RESOLUTION, Domain
+from coverage_policies.partitions import check_positions, grid_partitioner, score_coefficients
+
+CellKind = Literal["voronoi", "power", "mw"]
+
+
+def cell_moments(
+    positions: ArrayLike,
+    density: Density | object,
+    *,
+    kind: CellKind,
+    weights: ArrayLike | None = None,
+    domain: Domain | Sequence[float] | None = None,
+    resolution: Sequence[int] = PAPER_RESOLUTION,
+    method: Literal["grid", "exact"] = "grid",
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Mass ``m_i = int_{V_i} phi`` and centroid ``c_i`` of each robot's cell.
+
+    Parameters
+    ----------
+    positions : (N, 2) robot positions, inside ``domain``.
+    density : a density object of this package or any vectorised callable ``phi(x, y)``.
+    kind : "voronoi" (standard cells, (1)), "power" (||q - p_i||^2 - w_i^2) or "mw"
+        (multiplicatively weighted, ||q - p_i|| / v_i, (3)).
+    weights : (N,) the power weights w_i for "power", the maximum speeds v_i > 0 for "mw";
+        ignored for "voronoi".
+    domain : `Domain` or (xmin, xmax, ymin, ymax); the arena by default.
+    resolution : (rows, cols) of the grid for method "grid"; the paper's (400, 640).
+    method : "grid" labels pixel centres (midpoint rule; about 2e-4 relative error per cell
+        mass at 400 x 640); "exact" integrates over the exact cell geometry when
+        ``coverage_policies.exact`` provides it.
+
+    Returns
+    -------
+    mass : (N,)
+    centroid : (N, 2); a cell without mass (empty, or zero density) gets the robot's own
+        position, so the controllers' ``p_i - c_i`` is 0 there.
+
+    The grid and the density's pixel values are cached per (domain, resolution, density
+    object), so repeated calls with the same density object only repartition.
+    """
+    dom = Domain.from_any(domain)
+    p = check_positions(positions, dom)
+    if kind not in ("voronoi", "power", "mw"):
+        raise ValueError(f"kind must be 'voronoi', 'power' or 'mw', got {kind!r}")
+    a, b = score_coefficients(kind, p.shape[0], weights)
+    if method == "grid":
+        part = grid_partitioner(density, dom, resolution).partition_scores(p, a, b)
+        return part.mass, part.centroid
+    if method == "exact":
+        exact = _exact_backend()
+        w = None if weights is None or kind == "voronoi" else np.asarray(weights, dtype=float)
+        mass, centroid = exact(p, as_density(density), kind, w, dom)
+        return np.asarray(mass, dtype=float), np.asarray(centroid, dtype=float)
+    raise ValueError(f"method must be 'grid' or 'exact', got {method!r}")
+
+
+def _exact_backend():
+    """``coverage_policies.exact.exact_cell_moments`` if that module provides it."""
+    try:
+        module = importlib.import_module("coverage_policies.exact")
+    except ModuleNotFoundError as err:
+        if err.name not in ("coverage_policies.exact", "coverage_policies"):
+            raise  # the exact package exists but one of its own imports is missing
+        module = None
+    fn = getattr(module, "exact_cell_moments", None)
+    if fn is None:
+        raise NotImplementedError(
+            "method='exact' needs coverage_policies.exact.exact_cell_moments, which is not "
+            "available yet; use method='grid'"
+        )
+    return fn

@@ -1,0 +1,575 @@
+"""Partitions of the domain among robots, on the pixel grid: labels, cell moments and costs.
+
+Every partition here assigns a point q to the robot minimising one score,
+
+    s_i(q) = a_i ||q - p_i||^2 - b_i,
+
+which covers the three kinds of the paper and the general form of (9):
+
+============  =============================  ================================
+kind          owner rule                     coefficients
+============  =============================  ================================
+``voronoi``   min ||q - p_i||                a_i = 1, b_i = 0
+``power``     min ||q - p_i||^2 - w_i^2      a_i = 1, b_i = w_i^2
+``mw``        min ||q - p_i|| / v_i          a_i = (v_min / v_i)^2, b_i = 0
+``general``   min alpha_i ||q - p_i||        a_i = (alpha_i / alpha_max)^2
+============  =============================  ================================
+
+(The ``a_i`` are scaled so that equal weights give exactly a_i = 1, hence labels identical to
+the standard Voronoi ones.) Ties go to the lowest robot index, as ``np.argmin`` would.
+
+`GridPartitioner` holds a fixed grid and density and labels pixels by their centres. Instead
+of scoring every pixel against every robot it refines blocks of pixels: for a block and a
+robot, the distance from the robot to the block's pixel-centre bounding box gives a lower and
+an upper bound of the robot's score over the block; a robot whose lower bound exceeds the
+smallest upper bound owns no pixel of the block and is dropped; a block left with one robot is
+owned by it whole and contributes its precomputed density sums; the rest split into four.
+Floating-point rounding is monotone, so the computed bounds bound the computed pixel scores and
+the result equals brute force exactly, ties included (`brute_force_labels` is the reference).
+
+Cells that hold no pixel (or no mass) get mass 0 and centroid equal to the robot's own
+position, never NaN.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from coverage_policies.densities import Density, as_density
+from coverage_policies.domain import PAPER_RESOLUTION, Domain, check_resolution
+
+PartitionKind = Literal["voronoi", "power", "mw", "general"]
+KINDS: tuple[str, ...] = ("voronoi", "power", "mw", "general")
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+# Block sizes of the refinement, coarse to fine (each divides the previous one).
+DEFAULT_LEVELS: tuple[int, ...] = (32, 16, 8, 4, 2, 1)
+
+
+def check_positions(
+    positions: ArrayLike, domain: Domain | None = None, *, name: str = "positions"
+) -> FloatArray:
+    """Validate robot positions, shape ``(N, 2)``, N >= 1, finite, inside ``domain`` if given.
+
+    A tolerance of 1e-9 of the domain size admits points on the boundary up to rounding.
+    """
+    p = np.asarray(positions, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 1:
+        raise ValueError(f"{name} must have shape (N, 2) with N >= 1, got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{name} must be finite")
+    if domain is not None:
+        tol = 1e-9 * max(domain.width, domain.height)
+        outside = ~domain.contains(p, tol=tol)
+        if np.any(outside):
+            i = int(np.flatnonzero(outside)[0])
+            raise ValueError(
+                f"{name}[{i}] = {p[i].tolist()} lies outside the domain "
+                f"{domain.as_tuple()} ({int(outside.sum())} of {p.shape[0]} outside)"
+            )
+    return p
+
+
+def _check_weight_vector(weights: ArrayLike | None, n: int, kind: str, *, positive: bool):
+    if weights is None:
+        raise ValueError(f"weights are required for kind={kind!r} (shape ({n},))")
+    w = np.asarray(weights, dtype=float)
+    if w.shape != (n,):
+        raise ValueError(f"weights must have shape ({n},) for {n} robots, got shape {w.shape}")
+    if not np.all(np.isfinite(w)):
+        raise ValueError("weights must be finite")
+    if positive and np.any(w <= 0):
+        what = "speeds" if kind == "mw" else "multiplicative weights"
+        raise ValueError(f"weights ({what}) must be positive for kind={kind!r}, got {w.tolist()}")
+    return w
+
+
+def score_coefficients(
+    kind: str, n: int, weights: ArrayLike | None = None
+) -> tuple[FloatArray, FloatArray]:
+    """Coefficients ``(a, b)``, each shape ``(n,)``, of the score ``a_i ||q - p_i||^2 - b_i``.
+
+    Parameters
+    ----------
+    kind : "voronoi" (weights ignored), "power" (weights = w_i, any sign), "mw" (weights =
+        maximum speeds v_i > 0) or "general" (weights = alpha_i > 0 of (9)).
+    """
+    if kind == "voronoi":
+        return np.ones(n), np.zeros(n)
+    if kind == "power":
+        w = _check_weight_vector(weights, n, kind, positive=False)
+        return np.ones(n), w * w
+    if kind == "mw":
+        v = _check_weight_vector(weights, n, kind, positive=True)
+        return (v.min() / v) ** 2, np.zeros(n)
+    if kind == "general":
+        alpha = _check_weight_vector(weights, n, kind, positive=True)
+        return (alpha / alpha.max()) ** 2, np.zeros(n)
+    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+
+
+def owners_of_points(
+    points: ArrayLike, positions: ArrayLike, a: ArrayLike, b: ArrayLike, *, chunk: int = 1 << 18
+) -> IntArray:
+    """Owner index of each point, shape ``(M,)``: argmin_i a_i ||q - p_i||^2 - b_i.
+
+    Brute force over all robots in chunks of about ``chunk`` point-robot pairs; this is the
+    reference the grid refinement must reproduce, pixel for pixel.
+    """
+    q = np.asarray(points, dtype=float).reshape(-1, 2)
+    p = np.asarray(positions, dtype=float)
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    out = np.empty(q.shape[0], dtype=np.intp)
+    step = max(1, chunk // p.shape[0])
+    for s in range(0, q.shape[0], step):
+        qx = q[s : s + step, 0, None]
+        qy = q[s : s + step, 1, None]
+        dx = qx - p[:, 0]
+        dy = qy - p[:, 1]
+        out[s : s + step] = np.argmin(a * (dx * dx + dy * dy) - b, axis=1)
+    return out
+
+
+def brute_force_labels(
+    domain: Domain,
+    resolution: Sequence[int],
+    positions: ArrayLike,
+    kind: str,
+    weights: ArrayLike | None = None,
+) -> IntArray:
+    """Label image ``(rows, cols)`` by scoring every pixel centre against every robot."""
+    grid = domain.grid(tuple(resolution))
+    p = check_positions(positions)
+    a, b = score_coefficients(kind, p.shape[0], weights)
+    X, Y = grid.mesh()
+    q = np.column_stack([X.ravel(), Y.ravel()])
+    return owners_of_points(q, p, a, b).reshape(grid.shape)
+
+
+@dataclass(frozen=True, eq=False)
+class GridPartition:
+    """A partition on the grid and its per-cell integrals (midpoint rule on the pixels).
+
+    Attributes
+    ----------
+    positions : (N, 2)
+    mass : (N,) ``m_i = int_{V_i} phi``.
+    first : (N, 2) ``int_{V_i} q phi``.
+    second : (N,) ``int_{V_i} ||q||^2 phi``.
+    centroid : (N, 2) ``first / mass``; the robot's position where the mass is 0.
+    labels : (rows, cols) owner of each pixel (row 0 at ymin), or None if not requested.
+    """
+
+    positions: FloatArray
+    mass: FloatArray
+    first: FloatArray
+    second: FloatArray
+    centroid: FloatArray
+    labels: IntArray | None
+
+    @property
+    def squared_distance_integrals(self) -> FloatArray:
+        """``int_{V_i} ||q - p_i||^2 phi``, shape ``(N,)``."""
+        p = self.positions
+        j = self.second - 2.0 * np.einsum("ij,ij->i", p, self.first) + (p * p).sum(1) * self.mass
+        return np.maximum(j, 0.0)  # rounding can leave -1e-17 for empty-ish cells
+
+
+class GridPartitioner:
+    """Cell labels and moments on a fixed grid with a fixed density.
+
+    The density is evaluated once, at the pixel centres; ``phi dA`` and its products with x,
+    y and ||q||^2 are summed once per refinement block size.
+
+    Parameters
+    ----------
+    domain : the rectangle (the arena by default).
+    density : any density or vectorised callable phi(x, y).
+    resolution : ``(rows, cols)``, the paper's (400, 640) by default.
+    levels : refinement block sizes, coarse to fine; each divides the previous; the last is 1.
+    """
+
+    def __init__(
+        self,
+        domain: Domain | Sequence[float] | None = None,
+        density: Density | object = 1.0,
+        resolution: Sequence[int] = PAPER_RESOLUTION,
+        *,
+        levels: Sequence[int] = DEFAULT_LEVELS,
+    ) -> None:
+        self.domain = Domain.from_any(domain)
+        self.resolution = check_resolution(resolution)
+        self.density = as_density(density)
+        self.grid = self.domain.grid(self.resolution)
+        self.levels = _check_levels(levels)
+        rows, cols = self.resolution
+        top = self.levels[0]
+        # Pad the grid to whole top-level blocks with zero-weight pixels beyond the domain.
+        self._rows_p = -(-rows // top) * top
+        self._cols_p = -(-cols // top) * top
+        g = self.grid
+        self._xc = self.domain.xmin + (np.arange(self._cols_p) + 0.5) * g.dx
+        self._yc = self.domain.ymin + (np.arange(self._rows_p) + 0.5) * g.dy
+        X, Y = g.mesh()
+        w = np.asarray(self.density(X, Y), dtype=float) * g.pixel_area
+        if w.shape != (rows, cols) or not np.all(np.isfinite(w)) or w.min() < 0:
+            raise ValueError("density must give finite nonnegative values on the grid")
+        pix = np.zeros((self._rows_p, self._cols_p, 4))
+        pix[:rows, :cols, 0] = w
+        pix[:rows, :cols, 1] = w * X
+        pix[:rows, :cols, 2] = w * Y
+        pix[:rows, :cols, 3] = w * (X * X + Y * Y)
+        # Block sums per level, flattened row-major over blocks: shape (n_blocks, 4).
+        self._sums: dict[int, FloatArray] = {}
+        for s in self.levels:
+            blocks = pix.reshape(self._rows_p // s, s, self._cols_p // s, s, 4).sum(axis=(1, 3))
+            self._sums[s] = blocks.reshape(-1, 4)
+        self.total_mass = float(w.sum())
+        # Centre of every block's pixel-centre box per level (2, n_blocks), row-major over
+        # blocks, and the box half-widths.
+        self._centres: dict[int, FloatArray] = {}
+        self._half: dict[int, tuple[float, float]] = {}
+        for s in self.levels:
+            nbr, nbc = self._rows_p // s, self._cols_p // s
+            cx = self.domain.xmin + (np.arange(nbc) * s + 0.5 * s) * g.dx
+            cy = self.domain.ymin + (np.arange(nbr) * s + 0.5 * s) * g.dy
+            if s == 1:  # exactly the pixel centres, so pixel scores match brute force
+                cx, cy = self._xc, self._yc
+            self._centres[s] = np.stack([np.tile(cx, nbr), np.repeat(cy, nbc)])
+            self._half[s] = (0.5 * (s - 1) * g.dx, 0.5 * (s - 1) * g.dy)
+        self._child = {}
+        for i in range(len(self.levels) - 1):
+            f = self.levels[i] // self.levels[i + 1]
+            self._child[f] = np.divmod(np.arange(f * f), f)
+
+    def partition(
+        self,
+        positions: ArrayLike,
+        kind: PartitionKind = "voronoi",
+        weights: ArrayLike | None = None,
+        *,
+        labels: bool = False,
+    ) -> GridPartition:
+        """Partition for robots at ``positions`` ``(N, 2)`` (inside the domain).
+
+        ``kind`` and ``weights`` as in `score_coefficients`; ``labels=True`` also returns the
+        label image (costs a little more).
+        """
+        p = check_positions(positions, self.domain)
+        a, b = score_coefficients(kind, p.shape[0], weights)
+        return self.partition_scores(p, a, b, labels=labels)
+
+    def partition_scores(
+        self, positions: FloatArray, a: FloatArray, b: FloatArray, *, labels: bool = False
+    ) -> GridPartition:
+        """`partition` with the score coefficients given directly (already validated)."""
+        n = positions.shape[0]
+        owner, sums, painted = self._refine(positions, a, b, labels)
+        acc = np.empty((n, 4))
+        for k in range(4):
+            acc[:, k] = np.bincount(owner, weights=sums[:, k], minlength=n)
+        mass = acc[:, 0]
+        first = acc[:, 1:3]
+        safe = np.where(mass > 0, mass, 1.0)
+        centroid = np.where((mass > 0)[:, None], first / safe[:, None], positions)
+        return GridPartition(
+            positions=positions,
+            mass=mass,
+            first=first,
+            second=acc[:, 3],
+            centroid=centroid,
+            labels=self._paint(painted) if labels else None,
+        )
+
+    def _refine(
+        self, p: FloatArray, a: FloatArray, b: FloatArray, want_labels: bool
+    ) -> tuple[IntArray, FloatArray, list[tuple[int, IntArray, IntArray, IntArray]]]:
+        """Resolve every block to one owner.
+
+        Work items are groups of same-size blocks with a dense ``(K, n_blocks)`` candidate
+        table, candidate-major so that per-block reductions run across rows. A dropped
+        candidate becomes a dummy robot far away (index N), never competitive, so no masks
+        are needed. Unresolved blocks are regrouped by how many candidates survive, so a few
+        crowded blocks do not pad the rest. Returns the owner of each resolved block or pixel,
+        its density sums ``(n, 4)`` and, if asked, the blocks to paint.
+        """
+        n = p.shape[0]
+        use_a = bool(np.any(a != 1.0))
+        use_b = bool(np.any(b != 0.0))
+        # Rows x, y, a, b over N + 1 robots; the dummy N sits ~1e150 m away (finite scores).
+        px = np.append(p[:, 0], _FAR)
+        py = np.append(p[:, 1], _FAR)
+        pa = np.append(a, 1.0)
+        pb = np.append(b, 0.0)
+        # Bounds on coarse blocks are computed from the box centre and half-widths, which
+        # can round differently from the pixel scores; this slack covers that (pixels are
+        # scored exactly as brute force does).
+        slack = 1e-12 * (self.domain.width**2 + self.domain.height**2 + float(np.abs(b).max()))
+        s = self.levels[0]
+        nbc = self._cols_p // s
+        nb = (self._rows_p // s) * nbc
+        br, bc = np.divmod(np.arange(nb), nbc)
+        work = [(0, br, bc, np.repeat(np.arange(n)[:, None], nb, axis=1))]
+        owners: list[IntArray] = []
+        sums: list[FloatArray] = []
+        painted: list[tuple[int, IntArray, IntArray, IntArray]] = []
+
+        while work:
+            li, br, bc, cand = work.pop()
+            s = self.levels[li]
+            flat = br * (self._cols_p // s) + bc
+            centre = self._centres[s].take(flat, axis=1)  # (2, n_blocks)
+            hx, hy = self._half[s]
+            gx = px.take(cand)
+            gx -= centre[0]
+            np.abs(gx, out=gx)
+            gy = py.take(cand)
+            gy -= centre[1]
+            np.abs(gy, out=gy)
+            ca = pa.take(cand) if use_a else None
+            cb = pb.take(cand) if use_b else None
+            if s == 1:  # single pixels: exactly the brute-force score
+                gx *= gx
+                gy *= gy
+                score = _finish(gx, gy, ca, cb)
+                tie = score == score.min(axis=0)
+                # Lowest robot index among the minimisers, as np.argmin would pick.
+                own = np.where(tie, cand, n).min(axis=0)
+                self._emit(s, flat, br, bc, own, owners, sums, painted, want_labels)
+                continue
+            near_x = np.maximum(gx - hx, 0.0)
+            near_x *= near_x
+            near_y = np.maximum(gy - hy, 0.0)
+            near_y *= near_y
+            lower = _finish(near_x, near_y, ca, cb)
+            gx += hx
+            gx *= gx
+            gy += hy
+            gy *= gy
+            upper = _finish(gx, gy, ca, cb)
+            keep = lower <= upper.min(axis=0) + slack
+            count = keep.sum(axis=0)
+            done = count == 1
+            if done.any():
+                own = np.where(keep, cand, -1).max(axis=0)[done]
+                self._emit(
+                    s, flat[done], br[done], bc[done], own, owners, sums, painted, want_labels
+                )
+            todo = np.flatnonzero(~done)
+            if todo.size == 0:
+                continue
+            keep = keep[:, todo]
+            cand = np.where(keep, cand[:, todo], n)
+            count = count[todo]
+            f = s // self.levels[li + 1]
+            di, dj = self._child[f]
+            for g in _groups(count, cand.size):
+                kg = keep if g is None else keep[:, g]
+                cg = cand if g is None else cand[:, g]
+                nk = int((count if g is None else count[g]).max())
+                if nk <= 0.75 * cg.shape[0]:
+                    cg = _compact(cg, kg, nk, n)
+                bg = br[todo] if g is None else br[todo[g]]
+                cg_ = bc[todo] if g is None else bc[todo[g]]
+                # Children, child-major; each inherits its parent's candidates.
+                work.append(
+                    (
+                        li + 1,
+                        (bg * f + di[:, None]).ravel(),
+                        (cg_ * f + dj[:, None]).ravel(),
+                        np.tile(cg, (1, f * f)),
+                    )
+                )
+
+        return np.concatenate(owners), np.concatenate(sums), painted
+
+    def _emit(self, s, flat, br, bc, own, owners, sums, painted, want_labels) -> None:
+        owners.append(own)
+        sums.append(self._sums[s].take(flat, axis=0))
+        if want_labels:
+            painted.append((s, br, bc, own))
+
+    def _paint(self, painted: list[tuple[int, IntArray, IntArray, IntArray]]) -> IntArray:
+        image = np.empty((self._rows_p, self._cols_p), dtype=np.intp)
+        for s, br, bc, own in painted:
+            view = image.reshape(self._rows_p // s, s, self._cols_p // s, s).transpose(0, 2, 1, 3)
+            view[br, bc] = own[:, None, None]
+        rows, cols = self.resolution
+        return image[:rows, :cols].copy()
+
+
+_FAR = 1e150  # dummy robot coordinate: squared distances ~1e300 stay finite
+
+
+def _finish(
+    dx2: FloatArray, dy2: FloatArray, a: FloatArray | None, b: FloatArray | None
+) -> FloatArray:
+    """``a * (dx2 + dy2) - b`` in place in ``dx2``, in the operation order brute force uses."""
+    dx2 += dy2
+    if a is not None:
+        dx2 *= a
+    if b is not None:
+        dx2 -= b
+    return dx2
+
+
+# Regroup unresolved blocks by surviving candidate count only when a level is this large
+# (entries of the candidate table); below it the extra numpy calls cost more than padding.
+_GROUP_MIN_ENTRIES = 40_000
+
+
+def _groups(count: IntArray, entries: int) -> list[IntArray | None]:
+    """Block groups of similar candidate count (powers of two), or [None] for one group."""
+    if entries < _GROUP_MIN_ENTRIES:
+        return [None]
+    key = np.ceil(np.log2(count)).astype(np.intp)
+    order = np.argsort(key, kind="stable")
+    edges = np.flatnonzero(np.diff(key[order])) + 1
+    return np.split(order, edges)
+
+
+def _compact(cand: IntArray, keep: NDArray[np.bool_], nk: int, dummy: int) -> IntArray:
+    """Move the kept entries of each column of ``cand`` (K, B) to its first ``nk`` rows."""
+    k, nblk = cand.shape
+    if k <= 32:  # row loop: short accumulations along axis 0 are slow in numpy
+        slot = np.empty((k, nblk), dtype=np.intp)
+        slot[0] = keep[0]
+        for i in range(1, k):
+            np.add(slot[i - 1], keep[i], out=slot[i])
+    else:
+        slot = np.cumsum(keep, axis=0)
+    idx = np.flatnonzero(keep)
+    cols = idx % nblk
+    out = np.full((nk, nblk), dummy, dtype=np.intp)
+    out.ravel()[(slot.ravel().take(idx) - 1) * nblk + cols] = cand.ravel().take(idx)
+    return out
+
+
+def _check_levels(levels: Sequence[int]) -> tuple[int, ...]:
+    lv = tuple(int(s) for s in levels)
+    if not lv or lv[-1] != 1 or any(s < 1 for s in lv):
+        raise ValueError(f"levels must be positive block sizes ending in 1, got {levels!r}")
+    if any(lv[i] % lv[i + 1] or lv[i] == lv[i + 1] for i in range(len(lv) - 1)):
+        raise ValueError(f"levels must decrease, each dividing the previous, got {levels!r}")
+    return lv
+
+
+# --------------------------------------------------------------------------------------------
+# A small cache of partitioners: the grid and density are fixed across a run's control steps.
+
+_CACHE_SIZE = 8
+_cache: OrderedDict[tuple, tuple[object, GridPartitioner]] = OrderedDict()
+
+
+def grid_partitioner(
+    density: Density | object,
+    domain: Domain | Sequence[float] | None = None,
+    resolution: Sequence[int] = PAPER_RESOLUTION,
+) -> GridPartitioner:
+    """A cached `GridPartitioner` for ``(domain, resolution, density)``.
+
+    The density is keyed by identity; the cache holds a reference to it, so its id cannot be
+    reused by another object while the entry lives (least recently used of 8 is dropped).
+    Mutating a density object after use is not detected.
+    """
+    dom = Domain.from_any(domain)
+    res = check_resolution(resolution)
+    key = (dom, res, id(density))
+    hit = _cache.get(key)
+    if hit is not None and hit[0] is density:
+        _cache.move_to_end(key)
+        return hit[1]
+    part = GridPartitioner(dom, density, res)
+    _cache[key] = (density, part)
+    _cache.move_to_end(key)
+    while len(_cache) > _CACHE_SIZE:
+        _cache.popitem(last=False)
+    return part
+
+
+# --------------------------------------------------------------------------------------------
+# Costs (7), (8), H_p and (9) on the grid.
+
+
+def locational_cost(
+    grid: GridPartitioner, positions: ArrayLike, *, per_cell: bool = False
+) -> float | FloatArray:
+    """H (7): ``sum_i int_{V_i} ||q - p_i||^2 phi`` over standard Voronoi cells."""
+    j = grid.partition(positions, "voronoi").squared_distance_integrals
+    return j if per_cell else float(j.sum())
+
+
+def power_cost(
+    grid: GridPartitioner, positions: ArrayLike, weights: ArrayLike, *, per_cell: bool = False
+) -> float | FloatArray:
+    """H_p: ``sum_i int_{V_p,i} (||q - p_i||^2 - w_i^2) phi`` over power cells."""
+    part = grid.partition(positions, "power", weights)
+    w = np.asarray(weights, dtype=float)
+    c = part.squared_distance_integrals - w * w * part.mass
+    return c if per_cell else float(c.sum())
+
+
+def temporal_cost(
+    grid: GridPartitioner, positions: ArrayLike, speeds: ArrayLike, *, per_cell: bool = False
+) -> float | FloatArray:
+    """H_v (8): ``sum_i int_{V_MW,i} ||q - p_i||^2 / v_i^2 phi`` over MW cells, s^2."""
+    part = grid.partition(positions, "mw", speeds)
+    v = np.asarray(speeds, dtype=float)
+    c = part.squared_distance_integrals / (v * v)
+    return c if per_cell else float(c.sum())
+
+
+def generalized_cost(
+    grid: GridPartitioner,
+    positions: ArrayLike,
+    alpha: ArrayLike,
+    beta: ArrayLike,
+    densities: Sequence[Density | object] | None = None,
+    *,
+    per_cell: bool = False,
+) -> float | FloatArray:
+    """H_g (9): ``sum_i int_{V_MW,i(alpha)} beta_i ||q - p_i||^2 phi_i``.
+
+    Parameters
+    ----------
+    alpha : (N,) > 0, cell weights (owner minimises alpha_i ||q - p_i||).
+    beta : (N,) > 0, cost weights.
+    densities : N per-robot densities phi_i, or None for the partitioner's density. With
+        per-robot densities each phi_i is evaluated at the pixel centres of cell i.
+    """
+    p = check_positions(positions, grid.domain)
+    n = p.shape[0]
+    a, b0 = score_coefficients("general", n, alpha)
+    beta = np.asarray(beta, dtype=float)
+    if beta.shape != (n,) or not np.all(np.isfinite(beta)) or np.any(beta <= 0):
+        raise ValueError(f"beta must be finite and positive with shape ({n},)")
+    if densities is None:
+        part = grid.partition_scores(p, a, b0)
+        c = beta * part.squared_distance_integrals
+        return c if per_cell else float(c.sum())
+    if len(densities) != n:
+        raise ValueError(f"densities must hold {n} densities, one per robot, got {len(densities)}")
+    phis = [as_density(d) for d in densities]
+    labels = grid.partition_scores(p, a, b0, labels=True).labels.ravel()
+    X, Y = grid.grid.mesh()
+    X, Y = X.ravel(), Y.ravel()
+    order = np.argsort(labels, kind="stable")
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(labels, minlength=n))])
+    c = np.zeros(n)
+    for i, phi in enumerate(phis):
+        idx = order[bounds[i] : bounds[i + 1]]
+        if idx.size:
+            qx, qy = X[idx], Y[idx]
+            d2 = (qx - p[i, 0]) ** 2 + (qy - p[i, 1]) ** 2
+            c[i] = beta[i] * float(np.sum(d2 * np.asarray(phi(qx, qy), dtype=float)))
+    c *= grid.grid.pixel_area
+    return c if per_cell else float(c.sum())

@@ -1,0 +1,35 @@
+"""Barrier-certificate machinery: build the QP (sparse, vectorised), solve it (OSQP) apart.
+
+The rps-named certificates that use this live in
+:mod:`robotarium_sim.utilities.barrier_certificates`.
+"""
+
+from __future__ import annotations
+
+from robotarium_sim.barriers.failures import BarrierFailureWarning
+from robotarium_sim.barriers.qp import (
+    QPResult,
+    all_pairs,
+    build_si_barrier_qp,
+    candidate_pairs,
+    constraint_residual,
+    pair_cutoff_distance,
+    scale_to_magnitude,
+    si_pair_cutoff,
+    solve_barrier_qp,
+    start_violation,
+)
+
+__all__ = [
+    "BarrierFailureWarning",
+    "QPResult",
+    "all_pairs",
+    "build_si_barrier_qp",
+    "candidate_pairs",
+    "constraint_residual",
+    "pair_cutoff_distance",
+    "scale_to_magnitude",
+    "si_pair_cutoff",
+    "solve_barrier_qp",
+    "start_violation",
+]

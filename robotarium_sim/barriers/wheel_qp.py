@@ -1,0 +1,214 @@
+"""The V2 unicycle barrier QP in wheel-speed space, with a disturbance margin and walls.
+
+This is the QP of the V2 ``create_uni_barrier_certificate_with_boundary`` (Robotarium MATLAB
+simulator; the Python simulator's ``create_unicycle_differential_drive_barrier_certificate_with_
+boundary`` is the same maths), assembled with array operations like :mod:`.qp`.
+
+Decision vector
+    ``u = [l_0, r_0, l_1, r_1, ...]``: left and right wheel speeds (rad/s) of each robot.
+    ``[v; w] = D [l; r]`` with ``D = [[rw/2, rw/2], [-rw/b, rw/b]]``.
+
+Objective
+    ``||L (u_i - u_nom_i)||^2`` summed over robots, ``L = diag(1, l) D`` (``l`` the projection
+    distance): the change of ``v`` and of ``l w``. ``P = 2 kron(I, L^T L)``.
+
+Constraints, on the points ``p_i`` ``l`` ahead (``p_i' = B_i u_i``, ``B_i = R(theta_i)
+diag(1, l) D``), with ``h = ||p_i - p_j||^2 - r^2``, ``a_i = 2 (p_i - p_j)^T B_i``,
+``a_j = -2 (p_i - p_j)^T B_j`` and a wheel-speed disturbance of up to ``delta`` per wheel:
+
+* pairs: ``a_i u_i + a_j u_j >= -gamma h^3 + delta (||a_i||_1 + ||a_j||_1)``;
+* walls: ``p_iy' <= 0.4 gamma (ymax - r/2 - p_iy)^3`` and the other three alike;
+* the wheel box ``|u_ik| <= W``; and ``|v_i| <= m`` when ``m < rw W`` (else implied by the box).
+
+Pruning
+    Over the box ``|a_i u_i| <= W ||a_i||_1``, so a pair with
+    ``gamma h^3 >= (W + delta)(||a_i||_1 + ||a_j||_1)`` can never bind. ``||a_i||_1 <=
+    2 sqrt(2) sigma ||p_i - p_j||`` with ``sigma`` the largest singular value of
+    ``diag(1, l) D``, which gives the KD-tree cutoff; the exact test drops more. A wall row is
+    dropped when its right side exceeds ``W ||row||_1``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+
+from robotarium_sim.barriers.qp import (
+    BOX_MARGIN,
+    WALL_GAIN_FRACTION,
+    all_pairs,
+    candidate_pairs,
+    inequality_matrix,
+    pair_cutoff_distance,
+)
+
+
+def wheel_matrix(wheel_radius: float, base_length: float) -> np.ndarray:
+    """``D`` (2, 2) with ``[v; w] = D [left; right]``."""
+    return np.array(
+        [
+            [wheel_radius / 2, wheel_radius / 2],
+            [-wheel_radius / base_length, wheel_radius / base_length],
+        ]
+    )
+
+
+def wheel_pair_cutoff(
+    *,
+    barrier_gain: float,
+    safety_radius: float,
+    projection_distance: float,
+    wheel_radius: float,
+    base_length: float,
+    wheel_velocity_limit: float,
+    disturbance: float,
+) -> float:
+    """Distance between projected points beyond which a pair constraint cannot bind."""
+    sigma = np.linalg.norm(
+        np.diag([1.0, projection_distance]) @ wheel_matrix(wheel_radius, base_length), 2
+    )
+    rate = (wheel_velocity_limit * (1.0 + BOX_MARGIN) + disturbance) * 4.0 * math.sqrt(2) * sigma
+    return pair_cutoff_distance(barrier_gain, safety_radius, float(rate))
+
+
+def build_unicycle_wheel_qp(
+    dxu_nominal: np.ndarray,
+    poses: np.ndarray,
+    *,
+    barrier_gain: float,
+    safety_radius: float,
+    projection_distance: float,
+    boundary: np.ndarray | None,
+    wheel_radius: float,
+    base_length: float,
+    wheel_velocity_limit: float,
+    disturbance: float,
+    magnitude_limit: float | None = None,
+    prune: bool = True,
+    cutoff: float | None = None,
+) -> qpsolvers.Problem:
+    """Build the wheel-space unicycle barrier QP (see the module docstring).
+
+    Parameters
+    ----------
+    dxu_nominal : numpy.ndarray, shape (2, N)
+        Nominal ``[v; w]``.
+    poses : numpy.ndarray, shape (3, N)
+    barrier_gain, safety_radius, projection_distance : float
+        ``gamma``, ``r`` (between projected points) and ``l``.
+    boundary : numpy.ndarray, shape (4,), optional
+        ``[xmin, xmax, ymin, ymax]``; no walls when ``None``.
+    wheel_radius, base_length, wheel_velocity_limit, disturbance : float
+        ``rw``, ``b``, ``W`` (rad/s) and ``delta`` (rad/s per wheel).
+    magnitude_limit : float, optional
+        Bound on ``|v|``; rows are added only when it is tighter than ``rw W``.
+    prune : bool
+        Drop constraints that cannot bind over the box (default); ``False`` keeps all.
+    cutoff : float, optional
+        Precomputed :func:`wheel_pair_cutoff`.
+
+    Returns
+    -------
+    qpsolvers.Problem
+        Over the ``2N`` wheel speeds; ``D u`` gives ``[v; w]``.
+    """
+    n = poses.shape[1]
+    D = wheel_matrix(wheel_radius, base_length)
+    L = np.diag([1.0, projection_distance]) @ D
+    Q = L.T @ L
+    w_test = wheel_velocity_limit * (1.0 + BOX_MARGIN)
+
+    c, s = np.cos(poses[2]), np.sin(poses[2])
+    points = poses[:2] + projection_distance * np.vstack((c, s))
+    # B[k] = R(theta_k) diag(1, l) D, shape (N, 2, 2): point velocity per wheel speed.
+    M = np.empty((n, 2, 2))
+    M[:, 0, 0], M[:, 0, 1] = c, -projection_distance * s
+    M[:, 1, 0], M[:, 1, 1] = s, projection_distance * c
+    B = M @ D
+
+    if prune:
+        if cutoff is None:
+            cutoff = wheel_pair_cutoff(
+                barrier_gain=barrier_gain,
+                safety_radius=safety_radius,
+                projection_distance=projection_distance,
+                wheel_radius=wheel_radius,
+                base_length=base_length,
+                wheel_velocity_limit=wheel_velocity_limit,
+                disturbance=disturbance,
+            )
+        pairs = candidate_pairs(points, cutoff)
+    else:
+        pairs = all_pairs(n)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = (points[:, i] - points[:, j]).T  # (K, 2)
+    a_i = 2.0 * np.einsum("ka,kab->kb", d, B[i])
+    a_j = -2.0 * np.einsum("ka,kab->kb", d, B[j])
+    spread = np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1)
+    barrier = barrier_gain * (np.einsum("ka,ka->k", d, d) - safety_radius**2) ** 3
+    if prune:
+        keep = barrier < (w_test + disturbance) * spread
+        i, j, a_i, a_j = i[keep], j[keep], a_i[keep], a_j[keep]
+        spread, barrier = spread[keep], barrier[keep]
+    k = i.size
+    # G u <= h form: -(a_i u_i + a_j u_j) <= gamma h^3 - delta (|a_i|_1 + |a_j|_1).
+    rows = [np.repeat(np.arange(k), 4)]
+    cols = [np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel()]
+    vals = [-np.column_stack((a_i, a_j)).ravel()]
+    rhs = [barrier - disturbance * spread]
+    count = k
+
+    if boundary is not None and n:
+        xmin, xmax, ymin, ymax = boundary
+        half = 0.5 * safety_radius
+        # Walls +y, -y, +x, -x: coefficient rows (4N, 2) on (l_k, r_k) and distances.
+        coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
+        margin = np.concatenate(
+            (
+                ymax - half - points[1],
+                points[1] - ymin - half,
+                xmax - half - points[0],
+                points[0] - xmin - half,
+            )
+        )
+        robot = np.tile(np.arange(n), 4)
+        wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
+        if prune:
+            keep_wall = wall_rhs < w_test * np.abs(coefficients).sum(axis=1)
+            coefficients, robot, wall_rhs = (
+                coefficients[keep_wall],
+                robot[keep_wall],
+                wall_rhs[keep_wall],
+            )
+        rows.append(np.repeat(count + np.arange(wall_rhs.size), 2))
+        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
+        vals.append(coefficients.ravel())
+        rhs.append(wall_rhs)
+        count += wall_rhs.size
+
+    if magnitude_limit is not None and magnitude_limit < wheel_radius * wheel_velocity_limit:
+        robots = np.arange(n)
+        half_r = 0.5 * wheel_radius
+        # +v <= m and -v <= m for each robot.
+        rows.append(np.repeat(count + np.arange(2 * n), 2))
+        cols.append(np.tile(np.column_stack((2 * robots, 2 * robots + 1)), (2, 1)).ravel())
+        vals.append(np.repeat([half_r, -half_r], 2 * n))
+        rhs.append(np.full(2 * n, magnitude_limit))
+
+    n_var = 2 * n
+    h = np.concatenate(rhs)
+    if h.size:
+        G = inequality_matrix(
+            np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), (h.size, n_var)
+        )
+        h_vec: np.ndarray | None = h
+    else:
+        G, h_vec = None, None
+    P = sp.csc_matrix(sp.kron(sp.identity(n, format="csc"), 2.0 * Q, format="csc"))
+    u_nominal = np.linalg.solve(D, dxu_nominal)  # (2, N) wheel speeds
+    q = -2.0 * (Q @ u_nominal).reshape(n_var, order="F")
+    bound = np.full(n_var, wheel_velocity_limit)
+    return qpsolvers.Problem(P, q, G, h_vec, lb=-bound, ub=bound)

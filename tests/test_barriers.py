@@ -1,0 +1,456 @@
+"""Barrier QP machinery and the rps-named certificates: residuals, pruning, braking, safety."""
+
+from __future__ import annotations
+
+import inspect
+import math
+import sys
+import warnings
+
+import numpy as np
+import pytest
+import qpsolvers
+import scipy.sparse as sp
+
+from robotarium_sim import events
+from robotarium_sim.barriers import (
+    BarrierFailureWarning,
+    build_si_barrier_qp,
+    constraint_residual,
+    pair_cutoff_distance,
+    scale_to_magnitude,
+    si_pair_cutoff,
+    solve_barrier_qp,
+)
+from robotarium_sim.barriers.wheel_qp import build_unicycle_wheel_qp, wheel_matrix
+from robotarium_sim.utilities import barrier_certificates as bc
+
+GAMMA, RADIUS, LIMIT = 100.0, 0.17, 0.2
+ARENA = np.array([-1.6, 1.6, -1.0, 1.0])
+DT = 0.033
+
+
+def random_points(
+    rng: np.random.Generator, n: int, spacing: float, width: float, height: float
+) -> np.ndarray:
+    """``n`` points ``(2, n)`` at least ``spacing`` apart, uniform in a centred rectangle."""
+    points = np.empty((0, 2))
+    for _ in range(200_000):
+        p = rng.uniform([-width / 2, -height / 2], [width / 2, height / 2])
+        if points.shape[0] == 0 or np.min(np.hypot(*(points - p).T)) >= spacing:
+            points = np.vstack((points, p))
+            if points.shape[0] == n:
+                return points.T
+    raise AssertionError("could not place the points")
+
+
+def compressing_nominal(rng: np.random.Generator, x: np.ndarray) -> np.ndarray:
+    """Everyone towards the centroid at full speed, plus noise: many constraints bind."""
+    towards = x.mean(axis=1, keepdims=True) - x
+    return scale_to_magnitude(5.0 * towards + rng.normal(0.0, 0.05, x.shape), LIMIT)
+
+
+def all_pair_violation(x: np.ndarray, u: np.ndarray, gamma: float, radius: float) -> float:
+    """Largest violation over EVERY pair (kept or pruned) of the pair constraint."""
+    i, j = np.triu_indices(x.shape[1], 1)
+    d = x[:, i] - x[:, j]
+    lhs = -2.0 * np.sum(d * (u[:, i] - u[:, j]), axis=0)
+    rhs = gamma * (np.sum(d * d, axis=0) - radius**2) ** 3
+    return float(np.max(lhs - rhs))
+
+
+def solve_si(
+    u: np.ndarray, x: np.ndarray, boundary: np.ndarray | None = None, prune: bool = True
+) -> tuple[qpsolvers.Problem, np.ndarray]:
+    problem = build_si_barrier_qp(
+        u,
+        x,
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+        boundary=boundary,
+        prune=prune,
+    )
+    result = solve_barrier_qp(problem)
+    assert result.ok, result.status
+    assert result.x is not None
+    return problem, result.x
+
+
+# --- the QP: residuals and pruning -----------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_every_constraint_holds_to_1e_6_on_dense_configurations(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(40, 61))
+    x = random_points(rng, n, spacing=0.175, width=2.4, height=1.5)
+    boundary = np.array([-1.3, 1.3, -0.85, 0.85]) if seed % 2 else None
+    problem, u = solve_si(compressing_nominal(rng, x), x, boundary)
+
+    assert problem.G is not None and problem.h is not None
+    active = int(np.count_nonzero(problem.G @ u >= problem.h - 1e-7))
+    assert active >= 15  # a crowd under compression: many constraints bind
+    assert constraint_residual(problem, u) <= 1e-6
+    # Pruned pairs hold too: check every pair, and the box.
+    assert all_pair_violation(x, u.reshape((2, n), order="F"), GAMMA, RADIUS) <= 1e-6
+    assert np.max(np.abs(u)) <= LIMIT + 1e-6
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_pruned_qp_has_the_all_pairs_solution(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(30, 61))
+    x = random_points(rng, n, spacing=0.18, width=2.4, height=1.6)
+    u_nom = (
+        compressing_nominal(rng, x)
+        if seed % 2
+        else scale_to_magnitude(rng.normal(0.0, 0.2, (2, n)), LIMIT)
+    )
+    boundary = np.array([-1.25, 1.25, -0.85, 0.85]) if seed % 3 == 0 else None
+    pruned, u_pruned = solve_si(u_nom, x, boundary, prune=True)
+    full, u_full = solve_si(u_nom, x, boundary, prune=False)
+
+    assert pruned.G is not None and full.G is not None
+    assert full.G.shape[0] == n * (n - 1) // 2 + (0 if boundary is None else 4 * n)
+    assert pruned.G.shape[0] < full.G.shape[0] / 4
+    assert np.max(np.abs(u_pruned - u_full)) <= 1e-6
+
+
+def test_cutoff_solves_its_equation_and_every_farther_pair_is_redundant() -> None:
+    cutoff = si_pair_cutoff(GAMMA, RADIUS, LIMIT)
+    rate = 4 * math.sqrt(2) * LIMIT * (1 + 1e-3)
+    assert GAMMA * (cutoff**2 - RADIUS**2) ** 3 == pytest.approx(rate * cutoff, rel=1e-9)
+    assert 0.44 < cutoff < 0.46
+    # Beyond the cutoff no input in the box can violate the constraint (worst corner).
+    rng = np.random.default_rng(7)
+    angles = rng.uniform(0, 2 * np.pi, 1000)
+    d = (cutoff + rng.uniform(0, 1, 1000)) * np.vstack((np.cos(angles), np.sin(angles)))
+    worst_lhs = 2 * 2 * LIMIT * np.abs(d).sum(axis=0)
+    assert np.all(worst_lhs <= GAMMA * (np.sum(d * d, axis=0) - RADIUS**2) ** 3)
+    assert pair_cutoff_distance(1.0, 1.0, 1.0) > 1.0
+
+
+def test_problem_is_sparse_with_the_reference_form() -> None:
+    x = np.array([[0.0, 0.3, 1.0], [0.0, 0.0, 0.5]])
+    u = np.array([[0.1, -0.1, 0.0], [0.0, 0.0, 0.0]])
+    problem = build_si_barrier_qp(
+        u, x, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT, prune=False
+    )
+    assert sp.isspmatrix_csc(problem.P) and sp.isspmatrix_csc(problem.G)
+    np.testing.assert_array_equal(problem.P.toarray(), 2 * np.eye(6))
+    np.testing.assert_array_equal(problem.q, -2 * u.reshape(6, order="F"))
+    # Row of pair (0, 1): -2 d^T u_0 + 2 d^T u_1 <= gamma h^3 with d = x_0 - x_1 = (-0.3, 0).
+    np.testing.assert_allclose(problem.G.toarray()[0], [0.6, 0, -0.6, 0, 0, 0])
+    assert problem.h[0] == pytest.approx(GAMMA * (0.09 - RADIUS**2) ** 3)
+    np.testing.assert_array_equal(problem.ub, np.full(6, LIMIT))
+
+
+def test_walls_have_the_reference_form() -> None:
+    x = np.array([[0.2], [-0.4]])
+    problem = build_si_barrier_qp(
+        np.zeros((2, 1)),
+        x,
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+        boundary=ARENA,
+        prune=False,
+    )
+    G = problem.G.toarray()
+    half = RADIUS / 2
+    expected = {
+        (0.0, 1.0): 0.4 * GAMMA * (1.0 - half + 0.4) ** 3,  # +y wall
+        (0.0, -1.0): 0.4 * GAMMA * (-0.4 + 1.0 - half) ** 3,  # -y wall
+        (1.0, 0.0): 0.4 * GAMMA * (1.6 - half - 0.2) ** 3,  # +x wall
+        (-1.0, 0.0): 0.4 * GAMMA * (0.2 + 1.6 - half) ** 3,  # -x wall
+    }
+    for row, rhs in zip(G, problem.h, strict=True):
+        assert rhs == pytest.approx(expected[(row[0], row[1])])
+
+
+def test_solver_reports_an_infeasible_qp() -> None:
+    problem = qpsolvers.Problem(
+        sp.identity(2, format="csc") * 2.0,
+        np.zeros(2),
+        sp.csc_matrix(np.array([[1.0, 0.0]])),
+        np.array([-1.0]),
+        lb=np.full(2, -0.2),
+        ub=np.full(2, 0.2),
+    )
+    result = solve_barrier_qp(problem)
+    assert not result.ok
+    assert "infeasible" in result.status
+    assert result.residual > 1e-6
+
+
+def test_feasible_nominal_is_returned_exactly_without_the_solver() -> None:
+    x = np.array([[0.0, 1.0], [0.0, 0.0]])
+    u = np.array([[-0.1, 0.1], [0.05, 0.0]])  # moving apart
+    problem = build_si_barrier_qp(
+        u, x, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT, prune=False
+    )
+    result = solve_barrier_qp(problem)
+    assert result.ok and result.attempts == 0 and result.residual == 0.0
+    np.testing.assert_array_equal(result.x, u.reshape(4, order="F"))
+
+
+# --- certificates: failures and validation -----------------------------------------------------
+
+
+class _Listener:
+    def __init__(self) -> None:
+        self.messages: list[str] = []
+
+    def record(self, message: str) -> None:
+        self.messages.append(message)
+
+
+@pytest.fixture
+def listener() -> _Listener:
+    recorder = _Listener()
+    events.set_listener(recorder.record)
+    yield recorder
+    events.set_listener(None)
+
+
+def test_unsafe_start_brakes_counts_and_warns_once(listener: _Listener) -> None:
+    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate.brake_on_unsafe_start = True
+    x = np.array([[0.0, 0.1, 1.0], [0.0, 0.0, 0.0]])  # robots 0 and 1 closer than 0.17
+    dxi = np.array([[0.1, -0.1, 0.1], [0.0, 0.0, 0.1]])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        out = certificate(dxi, x)
+        assert certificate.failures == 1
+        np.testing.assert_array_equal(out, np.zeros((2, 3)))
+        for _ in range(4):
+            np.testing.assert_array_equal(certificate(dxi, x), np.zeros((2, 3)))
+    ours = [w for w in caught if issubclass(w.category, BarrierFailureWarning)]
+    assert len(ours) == 1
+    assert issubclass(BarrierFailureWarning, RuntimeWarning)
+    assert "robots 0 and 1 at 0.1 m" in str(ours[0].message)
+    assert certificate.failures == 5
+    assert len(listener.messages) == 5
+    assert listener.messages[0].startswith("create_single_integrator_barrier_certificate:")
+    # A second certificate counts and warns on its own (no shared state).
+    other = bc.create_single_integrator_barrier_certificate()
+    other.brake_on_unsafe_start = True
+    assert other.failures == 0
+    with pytest.warns(BarrierFailureWarning):
+        other(dxi, x)
+    assert (other.failures, certificate.failures) == (1, 5)
+
+
+def test_unsafe_start_is_certified_by_default_and_pushes_apart() -> None:
+    certificate = bc.create_single_integrator_barrier_certificate()
+    x = np.array([[0.0, 0.1], [0.0, 0.0]])
+    out = certificate(np.array([[0.2, -0.2], [0.0, 0.05]]), x)  # nominal: straight together
+    assert certificate.failures == 0
+    # h < 0 makes the pair constraint demand separation: the gap must grow.
+    assert out[0, 1] - out[0, 0] > 0.0
+    assert certificate.last_residual <= 1e-6
+
+
+def test_robot_outside_the_boundary_brakes() -> None:
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    x = np.array([[0.0, 1.7], [0.0, 0.0]])
+    # 0.185 m past the wall margin: coming back at the box limit of 0.2 m/s is not enough.
+    with pytest.warns(BarrierFailureWarning, match="QP not solved"):
+        out = certificate(np.full((2, 2), 0.1), x)
+    np.testing.assert_array_equal(out, 0.0)
+    assert certificate.failures == 1
+
+
+def test_infeasible_qp_from_a_safe_start_brakes() -> None:
+    # Two robots in a narrow corridor, both inside the wall margin: the walls push them
+    # together faster than the pair constraint (h ~ 0) allows.
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary(
+        boundary_points=[-1.0, 1.0, -0.15, 0.15]
+    )
+    x = np.array([[0.0, 0.0], [0.1, 0.1 - 0.1705]])
+    with pytest.warns(BarrierFailureWarning, match="QP not solved"):
+        out = certificate(np.zeros((2, 2)), x)
+    np.testing.assert_array_equal(out, 0.0)
+    assert certificate.failures == 1
+    assert "infeasible" in certificate.last_status
+
+
+def test_nan_and_inf_raise_value_error_naming_the_argument() -> None:
+    certificate = bc.create_single_integrator_barrier_certificate()
+    x = np.array([[0.0, 1.0], [0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"dxi contains NaN/inf \(column\(s\) \[1\]\)"):
+        certificate(np.array([[0.0, np.nan], [0.0, 0.0]]), x)
+    with pytest.raises(ValueError, match=r"^x contains NaN/inf"):
+        certificate(np.zeros((2, 2)), np.array([[0.0, np.inf], [0.0, 0.0]]))
+    unicycle = bc.create_unicycle_barrier_certificate()
+    with pytest.raises(ValueError, match=r"^dxu contains NaN/inf"):
+        unicycle(np.array([[np.nan, 0.0], [0.0, 0.0]]), np.zeros((3, 2)))
+
+
+def test_wrong_shapes_raise_value_error_with_expected_and_actual() -> None:
+    certificate = bc.create_single_integrator_barrier_certificate()
+    with pytest.raises(ValueError, match=r"dxi must have shape \(2, N\); got \(3, 4\)"):
+        certificate(np.zeros((3, 4)), np.zeros((2, 4)))
+    with pytest.raises(ValueError, match=r"x must have shape \(2, 4\); got \(2, 3\)"):
+        certificate(np.zeros((2, 4)), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match=r"x must have shape \(2, 4\); got \(4,\)"):
+        certificate(np.zeros((2, 4)), np.zeros(4))
+    unicycle = bc.create_uni_barrier_certificate_with_boundary()
+    with pytest.raises(ValueError, match=r"x must have shape \(3, 2\); got \(2, 2\)"):
+        unicycle(np.zeros((2, 2)), np.zeros((2, 2)))
+
+
+def test_bad_parameters_raise_value_error() -> None:
+    with pytest.raises(ValueError, match="safety_radius must be finite and positive"):
+        bc.create_single_integrator_barrier_certificate(safety_radius=-0.1)
+    with pytest.raises(ValueError, match="boundary_points must have xmin < xmax"):
+        bc.create_si_barrier_certificate_with_boundary(boundary_points=[1, -1, -1, 1])
+    with pytest.raises(ValueError, match="boundary_points must be 4 finite numbers"):
+        bc.create_single_integrator_barrier_certificate_with_boundary(boundary_points=[0, 1])
+
+
+def test_inputs_are_not_modified_and_integer_inputs_work() -> None:
+    certificate = bc.create_single_integrator_barrier_certificate()
+    dxi = np.array([[3, -3], [0, 0]])  # integer, far over the magnitude limit
+    x = np.array([[0, 1], [0, 0]])
+    before = dxi.copy()
+    out = certificate(dxi, x)
+    np.testing.assert_array_equal(dxi, before)
+    assert out.dtype == np.float64
+    np.testing.assert_allclose(np.abs(out[0]), [0.2, 0.2], atol=1e-9)  # scaled, still feasible
+
+
+def test_defaults_and_effective_radii() -> None:
+    sig = inspect.signature(bc.create_single_integrator_barrier_certificate)
+    assert [p.default for p in sig.parameters.values()] == [100, 0.17, 0.2]
+    assert tuple(
+        inspect.signature(bc.create_single_integrator_barrier_certificate_with_boundary)
+        .parameters["boundary_points"]
+        .default
+    ) == (-1.6, 1.6, -1.0, 1.0)
+    assert bc.create_single_integrator_barrier_certificate().safety_radius == 0.17
+    assert bc.create_si_barrier_certificate().safety_radius == 0.15
+    assert bc.create_unicycle_barrier_certificate().safety_radius == pytest.approx(0.17)
+    assert bc.create_uni_barrier_certificate().safety_radius == pytest.approx(0.25)
+    v2 = bc.create_uni_barrier_certificate_with_boundary()
+    assert (v2.barrier_gain, v2.safety_radius, v2.projection_distance) == (150, 0.12, 0.03)
+    np.testing.assert_array_equal(v2.boundary, ARENA)
+
+
+def test_no_global_solver_options_are_changed() -> None:
+    cvxopt = pytest.importorskip("cvxopt")
+    # The reference loosens cvxopt's tolerances for everyone at import; ours passes per-call
+    # OSQP settings. (qpsolvers itself only sets cvxopt's show_progress.)
+    assert bc.__name__ in sys.modules
+    assert not {"reltol", "abstol", "feastol", "maxiters"} & set(cvxopt.solvers.options)
+
+
+# --- certificates: safety in closed loop -------------------------------------------------------
+
+
+@pytest.mark.parametrize("offset", [0.0, 0.02])
+def test_head_on_single_integrators_never_come_closer_than_the_radius(offset: float) -> None:
+    certificate = bc.create_single_integrator_barrier_certificate()
+    x = np.array([[-0.6, 0.6], [0.0, offset]])
+    goals = x[:, ::-1].copy()
+    closest = math.inf
+    for _ in range(int(4.0 / DT)):
+        dxi = certificate(goals - x, x)
+        x = x + DT * dxi
+        closest = min(closest, float(np.hypot(*(x[:, 0] - x[:, 1]))))
+    assert certificate.failures == 0
+    assert certificate.last_residual <= 1e-6
+    assert closest >= certificate.safety_radius - 1e-3
+    # The cubic barrier lets them approach ever more slowly (h ~ 1 / sqrt(2 gamma t)), so after
+    # a few seconds they are still some centimetres short; the nominal alone would have
+    # brought them to within the offset of each other.
+    assert closest <= 0.3
+
+
+@pytest.mark.parametrize(
+    ("start", "push", "axis", "bound"),
+    [
+        ((0.0, 0.5), (0.0, 0.2), 1, 1.0),
+        ((0.0, -0.5), (0.0, -0.2), 1, -1.0),
+        ((1.0, 0.0), (0.2, 0.0), 0, 1.6),
+        ((-1.0, 0.3), (-0.2, -0.05), 0, -1.6),
+    ],
+)
+def test_robot_driven_at_a_wall_stays_inside_bound_minus_half_radius(
+    start: tuple[float, float], push: tuple[float, float], axis: int, bound: float
+) -> None:
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    x = np.array([[start[0]], [start[1]]])
+    limit = abs(bound) - certificate.safety_radius / 2
+    farthest = 0.0
+    for _ in range(int(8.0 / DT)):
+        x = x + DT * certificate(np.array([[push[0]], [push[1]]]), x)
+        farthest = max(farthest, abs(float(x[axis, 0])))
+    assert certificate.failures == 0
+    assert farthest <= limit + 1e-3
+    assert farthest >= limit - 0.06  # it approached the wall (slowly: the barrier is cubic)
+
+
+def integrate_unicycles(poses: np.ndarray, dxu: np.ndarray, dt: float, substeps: int = 10):
+    for _ in range(substeps):
+        theta = poses[2]
+        poses = poses + (dt / substeps) * np.vstack(
+            (dxu[0] * np.cos(theta), dxu[0] * np.sin(theta), dxu[1])
+        )
+    return poses
+
+
+@pytest.mark.parametrize(
+    "factory",
+    [
+        bc.create_unicycle_barrier_certificate,
+        bc.create_uni_barrier_certificate,
+        bc.create_uni_barrier_certificate_with_boundary,
+    ],
+)
+def test_unicycles_driving_at_each_other_keep_their_points_apart(factory) -> None:
+    certificate = factory()
+    poses = np.array([[-0.6, 0.6], [0.0, 0.03], [0.0, np.pi]])
+    projection = certificate.projection_distance
+    closest_points, closest_centres = math.inf, math.inf
+    for _ in range(int(4.0 / DT)):
+        dxu = certificate(np.array([[0.15, 0.15], [0.0, 0.0]]), poses)
+        poses = integrate_unicycles(poses, dxu, DT)
+        points = poses[:2] + projection * np.vstack((np.cos(poses[2]), np.sin(poses[2])))
+        closest_points = min(closest_points, float(np.hypot(*(points[:, 0] - points[:, 1]))))
+        closest_centres = min(closest_centres, float(np.hypot(*(poses[:2, 0] - poses[:2, 1]))))
+    assert certificate.failures == 0
+    assert closest_points >= certificate.safety_radius - 2e-3
+    assert closest_points <= certificate.safety_radius + 0.2  # unchecked they would meet
+    assert closest_centres >= 0.11  # the robot diameter
+
+
+def test_wheel_space_qp_pruned_equals_all_pairs_and_respects_its_bounds() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        n = 40
+        points = random_points(rng, n, spacing=0.16, width=2.6, height=1.6)
+        poses = np.vstack((points, rng.uniform(-np.pi, np.pi, n)))
+        dxu = np.vstack((rng.uniform(-0.2, 0.2, n), rng.uniform(-2, 2, n)))
+        kwargs = dict(
+            barrier_gain=150.0,
+            safety_radius=0.12,
+            projection_distance=0.03,
+            boundary=ARENA,
+            wheel_radius=0.016,
+            base_length=0.105,
+            wheel_velocity_limit=12.5,
+            disturbance=2.0,
+        )
+        answers = []
+        for prune in (True, False):
+            problem = build_unicycle_wheel_qp(dxu, poses, prune=prune, **kwargs)
+            result = solve_barrier_qp(problem)
+            assert result.ok, result.status
+            assert constraint_residual(problem, result.x) <= 1e-6
+            answers.append(result.x)
+        assert np.max(np.abs(answers[0] - answers[1])) <= 1e-6
+        assert np.max(np.abs(answers[0])) <= 12.5 + 1e-6
+    # [v; w] = D [left; right] as in the drive module.
+    np.testing.assert_allclose(wheel_matrix(0.016, 0.105) @ [12.5, 12.5], [0.2, 0.0], atol=1e-15)
