@@ -17,17 +17,10 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
-
-try:
-    import coverage_policies  # noqa: F401
-except ModuleNotFoundError:  # a checkout whose package list does not name it yet
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from coverage_policies import Domain, GridPartitioner, cell_moments, paper_density
 from coverage_policies.partitions import grid_partitioner

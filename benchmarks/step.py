@@ -2,8 +2,8 @@
 
 A step is what a Robotarium script does each iteration: get_poses -> single-integrator
 barrier certificate with boundary -> SI-to-unicycle mapping -> set_velocities -> step. Robots
-start packed on a hexagonal lattice and head for the mirror image of their start, so the
-barrier is busy the whole time.
+start on the widest hexagonal lattice that holds them in the arena and each heads for another
+robot's start (a seeded permutation), so paths cross everywhere and the barrier stays busy.
 
 The baseline is built the way the classic simulator builds it: a dense QP assembled pair by
 pair in a Python double loop, solved by cvxopt (dense OSQP when cvxopt is missing), with the
@@ -34,7 +34,17 @@ BARRIER_GAIN = 100.0
 SPEED = 0.15
 
 
-def hex_start(n: int, spacing: float = 0.175) -> np.ndarray:
+def hex_start(n: int) -> np.ndarray:
+    """``n`` poses ``(3, n)`` on the widest hexagonal lattice that fits them in the arena."""
+    for spacing in np.arange(0.5, 0.12, -0.005):
+        try:
+            return hex_lattice(n, float(spacing))
+        except ValueError:
+            continue
+    raise ValueError(f"{n} robots do not fit in the arena")
+
+
+def hex_lattice(n: int, spacing: float) -> np.ndarray:
     """``n`` poses ``(3, n)`` on a hexagonal lattice inside the barrier's usable arena."""
     xmin, xmax, ymin, ymax = ARENA
     margin = SAFETY_RADIUS / 2 + 0.02
@@ -52,8 +62,13 @@ def hex_start(n: int, spacing: float = 0.175) -> np.ndarray:
     if len(points) < n:
         raise ValueError(f"{n} robots do not fit at spacing {spacing}")
     xy = np.array(points).T - np.mean(points, axis=0)[:, None]
-    rng = np.random.default_rng(0)
-    return np.vstack((xy, rng.uniform(-np.pi, np.pi, n)))
+    # Equal headings: the start is safe for the testbed's check and for the projected points.
+    return np.vstack((xy, np.zeros(n)))
+
+
+def crossing_goals(start: np.ndarray) -> np.ndarray:
+    """Each robot's goal is another robot's start, ``(2, N)``."""
+    return start[:2, np.random.default_rng(1).permutation(start.shape[1])]
 
 
 def nominal(x_si: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -65,7 +80,7 @@ def nominal(x_si: np.ndarray, goals: np.ndarray) -> np.ndarray:
 def time_ours(n: int, backend: str, steps: int) -> tuple[float, float]:
     """Median ms per full step and median ms in the barrier."""
     start = hex_start(n)
-    goals = -start[:2]
+    goals = crossing_goals(start)
     robotarium = Robotarium(
         n, show_figure=False, sim_in_real_time=False, initial_conditions=start, backend=backend
     )
@@ -143,7 +158,7 @@ def dense_pairwise_barrier() -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
 def time_baseline(n: int, steps: int) -> float:
     """Median ms per step of the classic pipeline on its Euler kinematics."""
     poses = hex_start(n)
-    goals = -poses[:2]
+    goals = crossing_goals(poses)
     certificate = dense_pairwise_barrier()
     si_to_uni, uni_to_si_states = create_si_to_uni_mapping()
     totals = []

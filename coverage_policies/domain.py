@@ -36,7 +36,9 @@ class Domain:
     def __post_init__(self) -> None:
         for name in ("xmin", "xmax", "ymin", "ymax"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+            if isinstance(value, bool) or not isinstance(
+                value, (int, float, np.integer, np.floating)
+            ):
                 raise TypeError(f"Domain.{name} must be a real number, got {value!r}")
             if not math.isfinite(value):
                 raise ValueError(f"Domain.{name} must be finite, got {value!r}")

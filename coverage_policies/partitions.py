@@ -24,8 +24,9 @@ robot, the distance from the robot to the block's pixel-centre bounding box give
 an upper bound of the robot's score over the block; a robot whose lower bound exceeds the
 smallest upper bound owns no pixel of the block and is dropped; a block left with one robot is
 owned by it whole and contributes its precomputed density sums; the rest split into four.
-Floating-point rounding is monotone, so the computed bounds bound the computed pixel scores and
-the result equals brute force exactly, ties included (`brute_force_labels` is the reference).
+The bounds carry a slack far above their rounding error and single pixels are scored with the
+same floating-point operations as brute force, so the labels equal brute force exactly, ties
+included (`brute_force_labels` is the reference).
 
 Cells that hold no pixel (or no mass) get mass 0 and centroid equal to the robot's own
 position, never NaN.
@@ -49,6 +50,9 @@ KINDS: tuple[str, ...] = ("voronoi", "power", "mw", "general")
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
+
+# A block resolved to one owner: (block size, flat block index, block row, block col, owner).
+_Resolved = tuple[int, IntArray, IntArray, IntArray, IntArray]
 
 # Block sizes of the refinement, coarse to fine (each divides the previous one).
 DEFAULT_LEVELS: tuple[int, ...] = (32, 16, 8, 4, 2, 1)
@@ -217,33 +221,27 @@ class GridPartitioner:
         self._rows_p = -(-rows // top) * top
         self._cols_p = -(-cols // top) * top
         g = self.grid
-        self._xc = self.domain.xmin + (np.arange(self._cols_p) + 0.5) * g.dx
-        self._yc = self.domain.ymin + (np.arange(self._rows_p) + 0.5) * g.dy
         X, Y = g.mesh()
         w = np.asarray(self.density(X, Y), dtype=float) * g.pixel_area
         if w.shape != (rows, cols) or not np.all(np.isfinite(w)) or w.min() < 0:
             raise ValueError("density must give finite nonnegative values on the grid")
+        self.total_mass = float(w.sum())
         pix = np.zeros((self._rows_p, self._cols_p, 4))
         pix[:rows, :cols, 0] = w
         pix[:rows, :cols, 1] = w * X
         pix[:rows, :cols, 2] = w * Y
         pix[:rows, :cols, 3] = w * (X * X + Y * Y)
-        # Block sums per level, flattened row-major over blocks: shape (n_blocks, 4).
+        # Per level, row-major over blocks: density sums (n_blocks, 4) of phi dA times
+        # 1, x, y, ||q||^2; the centre of each block's pixel-centre box (2, n_blocks), which
+        # for s = 1 is exactly the pixel centre of `Domain.grid`; and the box half-widths.
         self._sums: dict[int, FloatArray] = {}
-        for s in self.levels:
-            blocks = pix.reshape(self._rows_p // s, s, self._cols_p // s, s, 4).sum(axis=(1, 3))
-            self._sums[s] = blocks.reshape(-1, 4)
-        self.total_mass = float(w.sum())
-        # Centre of every block's pixel-centre box per level (2, n_blocks), row-major over
-        # blocks, and the box half-widths.
         self._centres: dict[int, FloatArray] = {}
         self._half: dict[int, tuple[float, float]] = {}
         for s in self.levels:
             nbr, nbc = self._rows_p // s, self._cols_p // s
+            self._sums[s] = pix.reshape(nbr, s, nbc, s, 4).sum(axis=(1, 3)).reshape(-1, 4)
             cx = self.domain.xmin + (np.arange(nbc) * s + 0.5 * s) * g.dx
             cy = self.domain.ymin + (np.arange(nbr) * s + 0.5 * s) * g.dy
-            if s == 1:  # exactly the pixel centres, so pixel scores match brute force
-                cx, cy = self._xc, self._yc
             self._centres[s] = np.stack([np.tile(cx, nbr), np.repeat(cy, nbc)])
             self._half[s] = (0.5 * (s - 1) * g.dx, 0.5 * (s - 1) * g.dy)
         self._child = {}
@@ -273,7 +271,9 @@ class GridPartitioner:
     ) -> GridPartition:
         """`partition` with the score coefficients given directly (already validated)."""
         n = positions.shape[0]
-        owner, sums, painted = self._refine(positions, a, b, labels)
+        resolved = self._refine(positions, a, b)
+        owner = np.concatenate([own for _, _, _, _, own in resolved])
+        sums = np.concatenate([self._sums[s].take(flat, axis=0) for s, flat, *_ in resolved])
         acc = np.empty((n, 4))
         for k in range(4):
             acc[:, k] = np.bincount(owner, weights=sums[:, k], minlength=n)
@@ -287,20 +287,18 @@ class GridPartitioner:
             first=first,
             second=acc[:, 3],
             centroid=centroid,
-            labels=self._paint(painted) if labels else None,
+            labels=self._paint(resolved) if labels else None,
         )
 
-    def _refine(
-        self, p: FloatArray, a: FloatArray, b: FloatArray, want_labels: bool
-    ) -> tuple[IntArray, FloatArray, list[tuple[int, IntArray, IntArray, IntArray]]]:
+    def _refine(self, p: FloatArray, a: FloatArray, b: FloatArray) -> list[_Resolved]:
         """Resolve every block to one owner.
 
         Work items are groups of same-size blocks with a dense ``(K, n_blocks)`` candidate
         table, candidate-major so that per-block reductions run across rows. A dropped
         candidate becomes a dummy robot far away (index N), never competitive, so no masks
         are needed. Unresolved blocks are regrouped by how many candidates survive, so a few
-        crowded blocks do not pad the rest. Returns the owner of each resolved block or pixel,
-        its density sums ``(n, 4)`` and, if asked, the blocks to paint.
+        crowded blocks do not pad the rest. Returns the resolved blocks as tuples
+        ``(size, flat block index, block row, block col, owner)`` of arrays.
         """
         n = p.shape[0]
         use_a = bool(np.any(a != 1.0))
@@ -319,9 +317,7 @@ class GridPartitioner:
         nb = (self._rows_p // s) * nbc
         br, bc = np.divmod(np.arange(nb), nbc)
         work = [(0, br, bc, np.repeat(np.arange(n)[:, None], nb, axis=1))]
-        owners: list[IntArray] = []
-        sums: list[FloatArray] = []
-        painted: list[tuple[int, IntArray, IntArray, IntArray]] = []
+        resolved: list[_Resolved] = []
 
         while work:
             li, br, bc, cand = work.pop()
@@ -344,7 +340,7 @@ class GridPartitioner:
                 tie = score == score.min(axis=0)
                 # Lowest robot index among the minimisers, as np.argmin would pick.
                 own = np.where(tie, cand, n).min(axis=0)
-                self._emit(s, flat, br, bc, own, owners, sums, painted, want_labels)
+                resolved.append((s, flat, br, bc, own))
                 continue
             near_x = np.maximum(gx - hx, 0.0)
             near_x *= near_x
@@ -361,9 +357,7 @@ class GridPartitioner:
             done = count == 1
             if done.any():
                 own = np.where(keep, cand, -1).max(axis=0)[done]
-                self._emit(
-                    s, flat[done], br[done], bc[done], own, owners, sums, painted, want_labels
-                )
+                resolved.append((s, flat[done], br[done], bc[done], own))
             todo = np.flatnonzero(~done)
             if todo.size == 0:
                 continue
@@ -373,34 +367,23 @@ class GridPartitioner:
             f = s // self.levels[li + 1]
             di, dj = self._child[f]
             for g in _groups(count, cand.size):
-                kg = keep if g is None else keep[:, g]
-                cg = cand if g is None else cand[:, g]
-                nk = int((count if g is None else count[g]).max())
+                cg, kg, ng = (
+                    (cand, keep, count) if g is None else (cand[:, g], keep[:, g], count[g])
+                )
+                nk = int(ng.max())
                 if nk <= 0.75 * cg.shape[0]:
                     cg = _compact(cg, kg, nk, n)
-                bg = br[todo] if g is None else br[todo[g]]
-                cg_ = bc[todo] if g is None else bc[todo[g]]
+                rows, cols = (br[todo], bc[todo]) if g is None else (br[todo[g]], bc[todo[g]])
                 # Children, child-major; each inherits its parent's candidates.
-                work.append(
-                    (
-                        li + 1,
-                        (bg * f + di[:, None]).ravel(),
-                        (cg_ * f + dj[:, None]).ravel(),
-                        np.tile(cg, (1, f * f)),
-                    )
-                )
+                rows = (rows * f + di[:, None]).ravel()
+                cols = (cols * f + dj[:, None]).ravel()
+                work.append((li + 1, rows, cols, np.tile(cg, (1, f * f))))
 
-        return np.concatenate(owners), np.concatenate(sums), painted
+        return resolved
 
-    def _emit(self, s, flat, br, bc, own, owners, sums, painted, want_labels) -> None:
-        owners.append(own)
-        sums.append(self._sums[s].take(flat, axis=0))
-        if want_labels:
-            painted.append((s, br, bc, own))
-
-    def _paint(self, painted: list[tuple[int, IntArray, IntArray, IntArray]]) -> IntArray:
+    def _paint(self, resolved: list[_Resolved]) -> IntArray:
         image = np.empty((self._rows_p, self._cols_p), dtype=np.intp)
-        for s, br, bc, own in painted:
+        for s, _, br, bc, own in resolved:
             view = image.reshape(self._rows_p // s, s, self._cols_p // s, s).transpose(0, 2, 1, 3)
             view[br, bc] = own[:, None, None]
         rows, cols = self.resolution

@@ -42,6 +42,9 @@ def test_domain_defaults_to_arena_and_area():
     assert (xmin, xmax, ymin, ymax) == (-1.6, 1.6, -1.0, 1.0)
     assert Domain.from_any((0, 2, 0, 1)).area == pytest.approx(2.0)
     assert Domain.from_any(None) == d
+    assert Domain(np.int64(0), np.float32(2.0), 0, 1).area == 2.0
+    with pytest.raises(TypeError, match="xmin"):
+        Domain("0", 1, 0, 1)
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ from scipy.special import ndtr
 
 from coverage_policies import (
     Domain,
+    GaussianMixture,
     GridPartitioner,
     ImageDensity,
     Uniform,
@@ -21,20 +22,20 @@ from coverage_policies import (
 ARENA = Domain()
 
 
-def truncated_mean_paper_density() -> np.ndarray:
-    """Mean of (23) restricted to the arena: per component, per axis, a truncated normal."""
-    sd = math.sqrt(0.3)
-    pdf = lambda z: math.exp(-0.5 * z * z) / math.sqrt(2 * math.pi)  # noqa: E731
+def truncated_mean(means: list[float], var: float, box: tuple[float, ...]) -> np.ndarray:
+    """Mean of an equal-weight mixture of N((m, m), var I) restricted to ``box``."""
+    sd = math.sqrt(var)
     total = 0.0
     moment = np.zeros(2)
-    for mu in (0.8, -0.8):
-        mass = 0.5
+    for mu in means:
+        mass = 1.0
         mean = np.zeros(2)
-        for axis, (lo, hi) in enumerate(((-1.6, 1.6), (-1.0, 1.0))):
+        for axis, (lo, hi) in enumerate((box[:2], box[2:])):
             a, b = (lo - mu) / sd, (hi - mu) / sd
             z = ndtr(b) - ndtr(a)
             mass *= z
-            mean[axis] = mu + sd * (pdf(a) - pdf(b)) / z
+            dens = (math.exp(-0.5 * a * a) - math.exp(-0.5 * b * b)) / math.sqrt(2 * math.pi)
+            mean[axis] = mu + sd * dens / z
         total += mass
         moment += mass * mean
     return moment / total
@@ -48,15 +49,24 @@ def test_targets_inside_reproducible_and_truncated_mean():
     q = sample_targets(phi, 200_000, ARENA, np.random.default_rng(7))
     assert q.shape == (200_000, 2)
     assert np.all(ARENA.contains(q))
-    expect = truncated_mean_paper_density()
-    assert expect[1] < -0.05  # truncation at y = 1 cuts the upper Gaussian more
-    # standard error ~ 0.75 / sqrt(2e5) ~ 1.7e-3 per axis
-    np.testing.assert_allclose(q.mean(0), expect, atol=6e-3)
+    # (23) and the arena are symmetric under q -> -q: the truncated mean is 0; standard
+    # error ~ 0.75 / sqrt(2e5) ~ 1.7e-3 per axis
+    np.testing.assert_allclose(truncated_mean([0.8, -0.8], 0.3, ARENA.as_tuple()), 0, atol=1e-15)
+    np.testing.assert_allclose(q.mean(0), 0.0, atol=6e-3)
     again = sample_targets(phi, 1000, ARENA, 11)
     np.testing.assert_array_equal(
         again, sample_targets(phi, 1000, ARENA, np.random.default_rng(11))
     )
     assert not np.array_equal(again, sample_targets(phi, 1000, ARENA, 12))
+
+
+def test_redraw_rule_gives_the_truncated_mean_of_one_gaussian():
+    one = GaussianMixture([1.0], [[0.8, 0.8]], [0.3 * np.eye(2)])
+    q = sample_targets(one, 200_000, ARENA, np.random.default_rng(2))
+    assert np.all(ARENA.contains(q))
+    expect = truncated_mean([0.8], 0.3, ARENA.as_tuple())
+    assert expect[1] == pytest.approx(0.4831, abs=1e-4)  # y cut at 1, 0.37 sd above 0.8
+    np.testing.assert_allclose(q.mean(0), expect, atol=5e-3)
 
 
 def test_targets_redraw_rule_matches_the_density_on_the_grid():
@@ -65,7 +75,8 @@ def test_targets_redraw_rule_matches_the_density_on_the_grid():
     q = sample_targets(phi, 100_000, None, np.random.default_rng(0))
     grid = GridPartitioner(ARENA, phi, (200, 320))
     share = grid.partition(np.array([[0.8, 0.5], [-0.8, -0.5]]), "voronoi").mass / grid.total_mass
-    owner_first = ((q - [0.8, 0.5]) ** 2).sum(1) < ((q + [0.8, 0.5]) ** 2).sum(1)
+    c = np.array([0.8, 0.5])
+    owner_first = ((q - c) ** 2).sum(1) < ((q + c) ** 2).sum(1)
     assert owner_first.mean() == pytest.approx(share[0], abs=5e-3)
 
 
@@ -152,7 +163,7 @@ def test_summary_statistics_match_numpy():
 
 
 def test_response_time_validation():
-    p = np.zeros((2, 2)) + [[0, 0], [1, 0]]
+    p = np.array([[0.0, 0.0], [1.0, 0.0]])
     q = np.array([[0.5, 0.5]])
     with pytest.raises(ValueError, match="speeds"):
         response_times(p, [0.1, 0.0], q)

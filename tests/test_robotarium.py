@@ -199,3 +199,24 @@ def test_real_time_pacing_takes_wall_time() -> None:
         robotarium.get_poses()
         robotarium.step()
     assert time.perf_counter() - start >= 5 * TIME_STEP
+
+
+def test_a_braking_certificate_is_counted_in_the_testbed_report() -> None:
+    import warnings
+
+    from robotarium_sim.utilities.barrier_certificates import (
+        create_single_integrator_barrier_certificate_with_boundary,
+    )
+
+    robotarium = kinematic(np.array([[1.75], [0.0], [0.0]]))  # far past the wall margin
+    certificate = create_single_integrator_barrier_certificate_with_boundary()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for _ in range(3):
+            x = robotarium.get_poses()
+            dxi = certificate(np.array([[0.1], [0.0]]), x[:2])
+            robotarium.set_velocities([0], dxi)
+            robotarium.step()
+    np.testing.assert_array_equal(dxi, 0.0)
+    assert robotarium.safety_report.barrier_failures == 3
+    assert certificate.failures == 3

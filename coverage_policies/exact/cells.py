@@ -17,12 +17,15 @@ written with the cell of i on their left (`coverage_policies.exact.curves`):
 - power (``|q - p_i|^2 - w_i^2 <= |q - p_j|^2 - w_j^2``): the line through
   ``p_i + n (d^2 + w_i^2 - w_j^2) / (2 d)`` normal to ``n``. Voronoi is ``w = 0``.
 
-Far robots are dropped safely first: on a coarse grid the lower envelope ``F`` of the robots'
-costs is bounded above (with the Lipschitz slack between nodes) by ``F_up``; the cell of i
-lies in the disk ``|q - p_i| <= rho_i`` (``rho_i = v_i F_up`` for MW,
-``sqrt(F_up + w_i^2)`` for power), and robot j can bound it only if
-``|p_i - p_j| <= rho_i + rho_j``. The midpoint test adds ``|q - p_i| <= rho_i``, which stands
-in for all dropped constraints.
+Robots that cannot touch a cell are dropped safely first, by a quadtree over the rectangle. A
+robot is a candidate of a square (centre g, half-diagonal delta) if its cost at g is within
+the Lipschitz slack of the lowest cost there: then every robot owning a point of the square is
+a candidate. Squares with more than `LEAF_CANDIDATES` candidates are split (children test only
+their parent's candidates). A point on the boundary of cells i and j is owned by both, so i
+and j are candidates of a common leaf: only such pairs are cut against each other. Each cell
+also lies within ``rho_i`` of ``p_i`` (the farthest leaf it is a candidate of, plus delta),
+which filters midpoints cheaply, and kept midpoints are finally checked against every robot
+left out.
 
 Coincident robots: the dominant one (fastest; largest power weight; then lowest index) takes
 the shared region, the others get empty cells.
@@ -36,7 +39,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import sparse
 
 from coverage_policies.exact import curves
 from coverage_policies.exact.boundary import (
@@ -60,10 +62,12 @@ COINCIDENT_TOL = 1e-12
 COINCIDENT_CURVE_TOL = 1e-10
 #: Sub-pieces shorter than this (times the diagonal) are dropped: repeated split points.
 MIN_PIECE = 1e-14
-#: Nodes across the longer side of the pruning grid: at least GRID_NODES, and
-#: GRID_NODES_PER_ROOT_N * sqrt(N) for many robots (a finer grid prunes more neighbours).
-GRID_NODES = 32
-GRID_NODES_PER_ROOT_N = 6
+#: Pruning quadtree: squares across the longer side at the root; squares with more candidate
+#: robots than LEAF_CANDIDATES are split, down to a half-diagonal of MIN_SQUARE times the
+#: domain's diagonal.
+ROOT_SQUARES = 32
+LEAF_CANDIDATES = 5
+MIN_SQUARE = 1e-6
 #: Budget of array elements per chunk of cells in the midpoint test.
 CHUNK_ELEMENTS = 1_500_000
 
@@ -130,58 +134,6 @@ def _costs(p: FloatArray, kind: str, w: FloatArray, q: FloatArray) -> FloatArray
     return dist**2 - w[:, None] ** 2
 
 
-def _reach(
-    p: FloatArray, kind: str, w: FloatArray, active: NDArray[np.bool_], dom: tuple[float, ...]
-) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """Radii ``rho`` (N,) with each cell inside ``|q - p_i| <= rho_i`` (-inf for a cell that
-    is empty or a robot that is inactive), and which pairs of robots may share a boundary
-    ``(N, N)``.
-
-    On a grid whose nodes are within ``delta`` of every point of the rectangle, robot i is a
-    candidate at node g if its cost there is within the Lipschitz slack of the lowest cost, so
-    that every point of its cell has a candidate node within ``delta``; then
-    ``rho_i = max |g - p_i| + delta`` over those nodes.
-    """
-    xmin, xmax, ymin, ymax = dom
-    width, height = xmax - xmin, ymax - ymin
-    ids = np.flatnonzero(active)
-    across = max(GRID_NODES, int(GRID_NODES_PER_ROOT_N * math.sqrt(ids.size)))
-    step = max(width, height) / across
-    nx = math.ceil(width / step) + 1
-    ny = math.ceil(height / step) + 1
-    gx, gy = np.meshgrid(np.linspace(xmin, xmax, nx), np.linspace(ymin, ymax, ny))
-    g = np.stack([gx.ravel(), gy.ravel()], axis=-1)
-    delta = 0.5 * math.hypot(width / (nx - 1), height / (ny - 1))
-    pa, wa = p[ids], w[ids]
-    dist = np.hypot(g[None, :, 0] - pa[:, None, 0], g[None, :, 1] - pa[:, None, 1])  # (Na, G)
-    cost = _costs(pa, kind, wa, g)
-    best = np.argmin(cost, axis=0)
-    cols = np.arange(g.shape[0])
-    low = cost[best, cols]
-    if kind == "mw":
-        # F(q) <= F(g) + delta / v_best and t_i(g) <= t_i(q) + delta / v_i.
-        slack = delta / wa[best][None, :] + delta / wa[:, None]
-    else:
-        # F(q) <= F(g) + 2 delta |g - p_best| + delta^2 and
-        # f_i(g) <= f_i(q) + 2 delta (|g - p_i| + delta) + delta^2.
-        slack = 2.0 * delta * (dist[best, cols][None, :] + dist + delta) + 2.0 * delta**2
-    scale = np.abs(cost).max() + 1.0
-    candidate = cost <= low[None, :] + slack * (1.0 + 1e-9) + 1e-12 * scale
-    reach = np.where(candidate, dist, -np.inf).max(axis=1)
-    diag = math.hypot(width, height)
-    rho = np.full(p.shape[0], -np.inf)
-    finite = np.isfinite(reach)
-    rho[ids[finite]] = (reach[finite] + delta) * (1.0 + 1e-9) + 1e-12 * diag
-    # A point on the boundary of cells i and j lies in both, so its nearest node is a
-    # candidate of both: robots without a common candidate node cannot share a boundary.
-    share = sparse.csr_matrix(candidate)
-    common = (share @ share.T).toarray() > 0
-    near = np.zeros((p.shape[0], p.shape[0]), dtype=bool)
-    near[np.ix_(ids, ids)] = common
-    np.fill_diagonal(near, False)
-    return rho, near
-
-
 def _edge_curves(dom: tuple[float, ...]) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """Anchors (4, 2), tangents (4, 2) and labels (4,) of the edges, interior on the left."""
     xmin, xmax, ymin, ymax = dom
@@ -234,20 +186,99 @@ def build_cells(
     p = check_positions(positions)
     w = check_weights(kind, weights, p.shape[0])
     dom = check_domain(domain)
-    n = p.shape[0]
     diag = math.hypot(dom[1] - dom[0], dom[3] - dom[2])
     strength = w if kind == "mw" else w**2
     active = ~_dominated(p, strength, COINCIDENT_TOL * diag)
     rho, near = _reach(p, kind, w, active, dom)
-    live = np.isfinite(rho)
-    dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
-    near &= (dist <= rho[:, None] + rho[None, :]) & live[:, None] & live[None, :]
+    robots = np.flatnonzero(np.isfinite(rho))
+    return _cells(p, kind, w, rho, near, active, robots, dom, diag)
 
-    cells = [empty_boundary(i) for i in range(n)]
+
+def _pair_costs(
+    p: FloatArray, kind: str, w: FloatArray, robots: NDArray[np.intp], q: FloatArray
+) -> FloatArray:
+    """Cost of robot ``robots[k]`` at point ``q[k]`` (broadcast), shape of ``robots``."""
+    d = np.hypot(q[..., 0] - p[robots, 0], q[..., 1] - p[robots, 1])
+    if kind == "mw":
+        return d / w[robots]
+    return d * d - w[robots] ** 2
+
+
+def _reach(
+    p: FloatArray, kind: str, w: FloatArray, active: NDArray[np.bool_], dom: tuple[float, ...]
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Radii ``rho`` (N,) with each cell inside ``|q - p_i| <= rho_i`` (-inf for an empty cell
+    or an inactive robot), and which pairs of robots may share a boundary, ``(N, N)``."""
+    n = p.shape[0]
+    xmin, xmax, ymin, ymax = dom
+    width, height = xmax - xmin, ymax - ymin
+    diag = math.hypot(width, height)
+    step = max(width, height) / ROOT_SQUARES
+    nx, ny = math.ceil(width / step), math.ceil(height / step)
+    hx, hy = width / nx, height / ny
+    gx, gy = np.meshgrid(xmin + (np.arange(nx) + 0.5) * hx, ymin + (np.arange(ny) + 0.5) * hy)
+    centre = np.stack([gx.ravel(), gy.ravel()], axis=-1)
+    ids = np.flatnonzero(active)
+    cand = np.broadcast_to(ids, (centre.shape[0], ids.size))
+    mask = np.ones(cand.shape, dtype=bool)
+    rho = np.full(n, -np.inf)
+    near = np.zeros((n, n), dtype=bool)
+    while centre.shape[0]:
+        delta = 0.5 * math.hypot(hx, hy)
+        dist = np.hypot(centre[:, None, 0] - p[cand, 0], centre[:, None, 1] - p[cand, 1])
+        cost = np.where(mask, _pair_costs(p, kind, w, cand, centre[:, None, :]), np.inf)
+        best = np.argmin(cost, axis=1)[:, None]
+        low = np.take_along_axis(cost, best, axis=1)
+        if kind == "mw":
+            # F(q) <= F(g) + delta / v_best and t_i(g) <= t_i(q) + delta / v_i.
+            slack = delta / np.take_along_axis(w[cand], best, axis=1) + delta / w[cand]
+        else:
+            # F(q) <= F(g) + 2 delta |g - p_best| + delta^2, and
+            # f_i(g) <= f_i(q) + 2 delta (|g - p_i| + delta) + delta^2.
+            d_best = np.take_along_axis(dist, best, axis=1)
+            slack = 2.0 * delta * (d_best + dist + delta) + 2.0 * delta**2
+        mask = mask & (cost <= low + slack * (1.0 + 1e-9) + 1e-12 * (np.abs(low) + 1.0))
+        count = mask.sum(axis=1)
+        leaf = (count <= LEAF_CANDIDATES) | (delta <= MIN_SQUARE * diag)
+        # Leaves: how far each cell reaches, which cells may share a boundary.
+        lc, lm, ld = cand[leaf], mask[leaf], dist[leaf]
+        np.maximum.at(rho, lc[lm], ld[lm] + delta)
+        sq, a, b = np.nonzero(lm[:, :, None] & lm[:, None, :])
+        near[lc[sq, a], lc[sq, b]] = True
+        # The other squares split in four, keeping only their candidates.
+        split = ~leaf
+        if not split.any():
+            break
+        keep = int(count[split].max())
+        order = np.argsort(~mask[split], axis=1, kind="stable")[:, :keep]
+        cand = np.repeat(np.take_along_axis(cand[split], order, axis=1), 4, axis=0)
+        mask = np.repeat(np.take_along_axis(mask[split], order, axis=1), 4, axis=0)
+        hx, hy = 0.5 * hx, 0.5 * hy
+        offsets = 0.5 * np.array([[-hx, -hy], [hx, -hy], [-hx, hy], [hx, hy]])
+        centre = (centre[split][:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+    finite = np.isfinite(rho)
+    rho[finite] = rho[finite] * (1.0 + 1e-9) + 1e-12 * diag
+    np.fill_diagonal(near, False)
+    return rho, near
+
+
+def _cells(
+    p: FloatArray,
+    kind: str,
+    w: FloatArray,
+    rho: FloatArray,
+    near: NDArray[np.bool_],
+    active: NDArray[np.bool_],
+    robots: NDArray[np.intp],
+    dom: tuple[float, ...],
+    diag: float,
+) -> list[CellBoundary]:
+    """Cells of ``robots`` cut by the edges and their bisectors with ``near[i]``."""
+    cells = [empty_boundary(i) for i in range(p.shape[0])]
     # Cells by decreasing number of curves, chunked so that padding to the chunk's largest
     # count wastes little (a chunk stops where the count falls below 2/3 of its first).
     curves_of = 4 + near.sum(axis=1)
-    order = sorted(np.flatnonzero(live), key=lambda i: -int(curves_of[i]))
+    order = sorted(robots.tolist(), key=lambda i: -int(curves_of[i]))
     start = 0
     while start < len(order):
         k_max = int(curves_of[order[start]])
@@ -374,7 +405,7 @@ def _chunk_cells(
     ignore = ~valid[ci] | (kk[None, :] == ki[:, None])
     keep = np.all(passes | ignore, axis=-1)
     ci, ki, s0, s1, q_mid, own = (a[keep] for a in (ci, ki, s0, s1, q_mid, own))
-    # The dropped robots hold strictly at every point of the cell; check them at the survivors.
+    # The robots left out hold strictly at every point of the cell; check them at the survivors.
     if ci.size:
         others = active[None, :] & ~near[own]
         others[np.arange(own.size), own] = False
