@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from robotarium_sim.utilities.misc import _matrix, _real, _wrap
+from robotarium_sim.utilities.transformations import create_si_to_uni_dynamics
 
 #: ``controller(states, goals) -> velocities``, all ``(rows, N)`` arrays.
 Controller = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -164,21 +165,6 @@ def create_clf_unicycle_pose_controller(
     return pose_uni_clf_controller
 
 
-def _si_to_uni(
-    dxi: np.ndarray, poses: np.ndarray, linear_velocity_gain: float, angular_velocity_limit: float
-) -> np.ndarray:
-    """The reference's ``create_si_to_uni_dynamics`` map (kept local so this module stands alone).
-
-    ``v = k (cos th dx + sin th dy)``,
-    ``w = limit * atan2(-sin th dx + cos th dy, v) / (pi / 2)``; as in the reference ``|w|`` can
-    reach twice ``limit`` for a target behind the robot (the testbed then clips it).
-    """
-    c, s = np.cos(poses[2]), np.sin(poses[2])
-    v = linear_velocity_gain * (c * dxi[0] + s * dxi[1])
-    w = angular_velocity_limit * np.arctan2(-s * dxi[0] + c * dxi[1], v) / (np.pi / 2)
-    return np.vstack((v, w))
-
-
 def create_hybrid_unicycle_pose_controller(
     linear_velocity_gain: float = 1,
     angular_velocity_gain: float = 2,
@@ -192,7 +178,8 @@ def create_hybrid_unicycle_pose_controller(
 
     A robot farther than ``position_error - position_epsilon`` from its goal drives towards it
     (single-integrator velocity ``goal - x`` capped at ``velocity_magnitude_limit``, mapped to a
-    unicycle as the reference's ``create_si_to_uni_dynamics``); otherwise, if its heading error
+    unicycle by :func:`~robotarium_sim.utilities.transformations.create_si_to_uni_dynamics`);
+    otherwise, if its heading error
     exceeds ``rotation_error``, it turns in place with ``w = angular_velocity_gain * error``;
     otherwise it stops.
 
@@ -230,6 +217,7 @@ def create_hybrid_unicycle_pose_controller(
     tol_p = _real("position_error", position_error, nonnegative=True)
     eps = _real("position_epsilon", position_epsilon, nonnegative=True)
     tol_r = _real("rotation_error", rotation_error, nonnegative=True)
+    si_to_uni = create_si_to_uni_dynamics(gain_v, turn_scale)
 
     def pose_uni_hybrid_controller(
         states: np.ndarray, poses: np.ndarray, approach_state: np.ndarray | None = None
@@ -257,7 +245,7 @@ def create_hybrid_unicycle_pose_controller(
         dxu = np.zeros((2, n))
         if np.any(drive):
             dxi = _limit_norm(error[:, drive], speed_cap)
-            dxu[:, drive] = _si_to_uni(dxi, x[:, drive], gain_v, turn_scale)
+            dxu[:, drive] = si_to_uni(dxi, x[:, drive])
         dxu[1, turn] = gain_w * heading_error[turn]
 
         if approach_state is not None:
