@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -40,6 +41,15 @@ class PaperDensity:
 
 
 PAPER = PaperDensity()
+
+
+@dataclass
+class Mixture:
+    """Any object with these three arrays is read as a Gaussian mixture."""
+
+    weights: np.ndarray
+    means: np.ndarray
+    covariances: np.ndarray
 
 
 def paper_mass_in_domain() -> float:
@@ -136,6 +146,16 @@ def test_n100_mw_partition_is_complete() -> None:
     p = random_positions(rng, 100)
     speeds = rng.choice(PAPER_SPEEDS, 100)
     assert abs(areas(p, "mw", speeds).sum() - AREA) < 1e-9
+
+
+def test_clustered_robots_with_large_speed_ratios() -> None:
+    # Robots packed in a corner: pruning must stay local, and the outer cells reach the walls.
+    rng = np.random.default_rng(17)
+    p = rng.normal(0.0, 0.03, size=(120, 2)) + np.array([1.2, 0.7])
+    speeds = rng.uniform(0.05, 0.5, 120)
+    mass = areas(p, "mw", speeds)
+    assert abs(mass.sum() - AREA) < 1e-9
+    assert abs(areas(p, "voronoi", None).sum() - AREA) < 1e-9
 
 
 @pytest.mark.parametrize("kind", ["mw", "power", "voronoi"])
@@ -246,21 +266,13 @@ def test_nearly_equal_speeds_approach_voronoi_smoothly() -> None:
 
 
 def test_gaussian_full_covariance_against_product_quadrature() -> None:
-    density = type(
-        "Mix",
-        (),
-        {
-            "weights": np.array([0.7, 0.3, 0.2]),
-            "means": np.array([[0.3, -0.2], [-1.0, 0.5], [0.45, 0.3]]),
-            "covariances": np.array(
-                [
-                    [[0.2, 0.12], [0.12, 0.15]],
-                    [[0.05, -0.03], [-0.03, 0.4]],
-                    [[0.01, 0], [0, 0.002]],
-                ]
-            ),
-        },
-    )()
+    density = Mixture(
+        weights=np.array([0.7, 0.3, 0.2]),
+        means=np.array([[0.3, -0.2], [-1.0, 0.5], [0.45, 0.3]]),
+        covariances=np.array(
+            [[[0.2, 0.12], [0.12, 0.15]], [[0.05, -0.03], [-0.03, 0.4]], [[0.01, 0], [0, 0.002]]]
+        ),
+    )
 
     def pdf(x: np.ndarray, y: np.ndarray) -> np.ndarray:
         out = np.zeros_like(x)
@@ -486,9 +498,9 @@ def test_bad_arguments_are_named() -> None:
         exact_cell_moments(p, 1.0, "voronoi", None, (1.0, -1.0, 0.0, 1.0))
     with pytest.raises(TypeError, match="density must have weights/means/covariances"):
         exact_cell_moments(p, "uniform", "voronoi")
-    bad = type("D", (), {"weights": [1.0], "means": [[0, 0]], "covariances": [[[1, 0], [0, -1]]]})
+    bad = Mixture(np.ones(1), np.zeros((1, 2)), np.array([[[1.0, 0.0], [0.0, -1.0]]]))
     with pytest.raises(ValueError, match="positive definite"):
-        exact_cell_moments(p, bad(), "voronoi")
+        exact_cell_moments(p, bad, "voronoi")
 
 
 def test_density_objects_with_uniform_value() -> None:

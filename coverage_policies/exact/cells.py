@@ -66,7 +66,7 @@ MIN_PIECE = 1e-14
 #: robots than LEAF_CANDIDATES are split, down to a half-diagonal of MIN_SQUARE times the
 #: domain's diagonal.
 ROOT_SQUARES = 32
-LEAF_CANDIDATES = 5
+LEAF_CANDIDATES = 4
 MIN_SQUARE = 1e-6
 #: Budget of array elements per chunk of cells in the midpoint test.
 CHUNK_ELEMENTS = 1_500_000
@@ -126,12 +126,14 @@ def _dominated(p: FloatArray, strength: FloatArray, tol: float) -> NDArray[np.bo
     return np.any((d <= tol) & stronger & (idx[None, :] != idx[:, None]), axis=1)
 
 
-def _costs(p: FloatArray, kind: str, w: FloatArray, q: FloatArray) -> FloatArray:
-    """Each robot's cost at points ``q`` ``(Q, 2)``: ``(N, Q)``; the cell is its argmin."""
-    dist = np.hypot(q[None, :, 0] - p[:, None, 0], q[None, :, 1] - p[:, None, 1])
+def _pair_costs(
+    p: FloatArray, kind: str, w: FloatArray, robots: NDArray[np.intp], q: FloatArray
+) -> FloatArray:
+    """Cost of robot ``robots[k]`` at point ``q[k]`` (broadcast), shape of ``robots``."""
+    d = np.hypot(q[..., 0] - p[robots, 0], q[..., 1] - p[robots, 1])
     if kind == "mw":
-        return dist / w[:, None]
-    return dist**2 - w[:, None] ** 2
+        return d / w[robots]
+    return d * d - w[robots] ** 2
 
 
 def _edge_curves(dom: tuple[float, ...]) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
@@ -194,16 +196,6 @@ def build_cells(
     return _cells(p, kind, w, rho, near, active, robots, dom, diag)
 
 
-def _pair_costs(
-    p: FloatArray, kind: str, w: FloatArray, robots: NDArray[np.intp], q: FloatArray
-) -> FloatArray:
-    """Cost of robot ``robots[k]`` at point ``q[k]`` (broadcast), shape of ``robots``."""
-    d = np.hypot(q[..., 0] - p[robots, 0], q[..., 1] - p[robots, 1])
-    if kind == "mw":
-        return d / w[robots]
-    return d * d - w[robots] ** 2
-
-
 def _reach(
     p: FloatArray, kind: str, w: FloatArray, active: NDArray[np.bool_], dom: tuple[float, ...]
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
@@ -219,11 +211,13 @@ def _reach(
     gx, gy = np.meshgrid(xmin + (np.arange(nx) + 0.5) * hx, ymin + (np.arange(ny) + 0.5) * hy)
     centre = np.stack([gx.ravel(), gy.ravel()], axis=-1)
     ids = np.flatnonzero(active)
-    cand = np.broadcast_to(ids, (centre.shape[0], ids.size))
-    mask = np.ones(cand.shape, dtype=bool)
     rho = np.full(n, -np.inf)
     near = np.zeros((n, n), dtype=bool)
-    while centre.shape[0]:
+    # Work list of batches of equal-sized squares with padded candidate lists.
+    cand = np.broadcast_to(ids, (centre.shape[0], ids.size))
+    batches = [(centre, cand, np.ones(cand.shape, dtype=bool), hx, hy)]
+    while batches:
+        centre, cand, mask, hx, hy = batches.pop()
         delta = 0.5 * math.hypot(hx, hy)
         dist = np.hypot(centre[:, None, 0] - p[cand, 0], centre[:, None, 1] - p[cand, 1])
         cost = np.where(mask, _pair_costs(p, kind, w, cand, centre[:, None, :]), np.inf)
@@ -240,22 +234,37 @@ def _reach(
         mask = mask & (cost <= low + slack * (1.0 + 1e-9) + 1e-12 * (np.abs(low) + 1.0))
         count = mask.sum(axis=1)
         leaf = (count <= LEAF_CANDIDATES) | (delta <= MIN_SQUARE * diag)
+        # Candidates first, so that a prefix of the columns holds them all.
+        order = np.argsort(~mask, axis=1, kind="stable")
+        cand, mask, dist = (np.take_along_axis(x, order, axis=1) for x in (cand, mask, dist))
         # Leaves: how far each cell reaches, which cells may share a boundary.
-        lc, lm, ld = cand[leaf], mask[leaf], dist[leaf]
-        np.maximum.at(rho, lc[lm], ld[lm] + delta)
-        sq, a, b = np.nonzero(lm[:, :, None] & lm[:, None, :])
-        near[lc[sq, a], lc[sq, b]] = True
-        # The other squares split in four, keeping only their candidates.
-        split = ~leaf
-        if not split.any():
-            break
-        keep = int(count[split].max())
-        order = np.argsort(~mask[split], axis=1, kind="stable")[:, :keep]
-        cand = np.repeat(np.take_along_axis(cand[split], order, axis=1), 4, axis=0)
-        mask = np.repeat(np.take_along_axis(mask[split], order, axis=1), 4, axis=0)
+        if leaf.any():
+            width_leaf = int(count[leaf].max())
+            lc, lm = cand[leaf, :width_leaf], mask[leaf, :width_leaf]
+            np.maximum.at(rho, lc[lm], dist[leaf, :width_leaf][lm] + delta)
+            sq, i, j = np.nonzero(lm[:, :, None] & lm[:, None, :])
+            near[lc[sq, i], lc[sq, j]] = True
+        # The other squares split in four, keeping only their candidates, batched by count
+        # (rounded up to a power of two) so that padding stays small.
+        split = np.flatnonzero(~leaf)
+        if split.size == 0:
+            continue
+        bucket = np.ceil(np.log2(count[split])).astype(np.intp)
         hx, hy = 0.5 * hx, 0.5 * hy
         offsets = 0.5 * np.array([[-hx, -hy], [hx, -hy], [-hx, hy], [hx, hy]])
-        centre = (centre[split][:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+        for b in np.unique(bucket):
+            rows = split[bucket == b]
+            width = int(count[rows].max())
+            kids = (centre[rows][:, None, :] + offsets[None, :, :]).reshape(-1, 2)
+            batches.append(
+                (
+                    kids,
+                    np.repeat(cand[rows, :width], 4, axis=0),
+                    np.repeat(mask[rows, :width], 4, axis=0),
+                    hx,
+                    hy,
+                )
+            )
     finite = np.isfinite(rho)
     rho[finite] = rho[finite] * (1.0 + 1e-9) + 1e-12 * diag
     np.fill_diagonal(near, False)
@@ -409,7 +418,8 @@ def _chunk_cells(
     if ci.size:
         others = active[None, :] & ~near[own]
         others[np.arange(own.size), own] = False
-        cost = _costs(p, kind, w, q_mid)  # (N, Q)
+        everyone = np.arange(p.shape[0])[:, None]
+        cost = _pair_costs(p, kind, w, everyone, q_mid[None, :, :])  # (N, Q)
         mine = cost[own, np.arange(own.size)]
         beaten = np.any(others.T & (cost < mine[None, :]), axis=0)
         ci, ki, s0, s1 = (a[~beaten] for a in (ci, ki, s0, s1))
