@@ -219,12 +219,7 @@ def _initial_poses(
     if given.size == 0:
         if number_of_robots <= 0:
             raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
-        from robotarium_sim.utilities.misc import generate_initial_conditions
-
-        # The reference simulator's default placement.
-        return generate_initial_conditions(
-            int(number_of_robots), spacing=0.2, width=2.5, height=1.5, rng=seed
-        ).astype(float)
+        return _default_placement(int(number_of_robots), seed)
     if number_of_robots == -1:
         number_of_robots = given.shape[-1] if given.ndim == 2 else 0
     if number_of_robots <= 0:
@@ -237,3 +232,23 @@ def _initial_poses(
     if not np.all(np.isfinite(given)):
         raise ValueError("initial_conditions contain NaN or inf")
     return given.copy()
+
+
+def _default_placement(n: int, seed: int | np.random.Generator | None) -> np.ndarray:
+    """The reference's placement (spacing 0.2 m in 2.5 x 1.5 m) while it holds ``n`` robots;
+    beyond that (it holds 104) the widest spacing that fits ``n`` in the arena less 0.1 m."""
+    from robotarium_sim.utilities.misc import generate_initial_conditions
+
+    xmin, xmax, ymin, ymax = constants.ARENA
+    width, height = xmax - xmin - 0.2, ymax - ymin - 0.2
+    layouts = [(0.2, 2.5, 1.5)] + [
+        (spacing, width, height) for spacing in np.arange(0.2, constants.ROBOT_DIAMETER, -0.005)
+    ]
+    for spacing, w, h in layouts:
+        columns, rows = int(w / spacing + 1e-9) + 1, int(h / spacing + 1e-9) + 1
+        if columns * rows >= n:
+            return generate_initial_conditions(n, spacing=spacing, width=w, height=h, rng=seed)
+    raise ValueError(
+        f"number_of_robots={n} do not fit in the arena at a spacing of more than "
+        f"{constants.ROBOT_DIAMETER} m; pass initial_conditions"
+    )

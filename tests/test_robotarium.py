@@ -220,3 +220,23 @@ def test_a_braking_certificate_is_counted_in_the_testbed_report() -> None:
     np.testing.assert_array_equal(dxi, 0.0)
     assert robotarium.safety_report.barrier_failures == 3
     assert certificate.failures == 3
+
+
+def test_two_hundred_robots_on_pybullet_by_default_placement() -> None:
+    robotarium = Robotarium(200, show_figure=False, sim_in_real_time=False, seed=3)
+    start = robotarium.get_poses()
+    gaps = np.linalg.norm(start[:2, :, None] - start[:2, None, :], axis=0)
+    assert gaps[np.triu_indices(200, 1)].min() >= 0.16 - 1e-9  # widest spacing that holds 200
+    assert np.all(np.abs(start[0]) <= 1.5) and np.all(np.abs(start[1]) <= 0.9)
+    for _ in range(10):
+        robotarium.set_velocities(np.arange(200), np.tile([[0.05], [0.5]], (1, 200)))
+        robotarium.step()
+        poses = robotarium.get_poses()
+    robotarium.close()
+    assert np.all(np.isfinite(poses))
+    assert robotarium.safety_report.body_contacts == 0
+
+
+def test_too_many_robots_for_the_arena_is_a_clear_error() -> None:
+    with pytest.raises(ValueError, match="number_of_robots=600 do not fit"):
+        Robotarium(600, show_figure=False, backend="kinematic")
