@@ -38,9 +38,9 @@ def cell_moments(
         ignored for "voronoi".
     domain : `Domain` or (xmin, xmax, ymin, ymax); the arena by default.
     resolution : (rows, cols) of the grid for method "grid"; the paper's (400, 640).
-    method : "grid" labels pixel centres (midpoint rule; about 2e-4 relative error per cell
-        mass at 400 x 640); "exact" integrates over the exact cell geometry when
-        ``coverage_policies.exact`` provides it.
+    method : "grid" labels pixel centres (midpoint rule; at 400 x 640 cell masses differ
+        from the exact ones by about 1e-3 relative, up to 9e-3 on small cells, mostly from
+        pixels cut by a cell boundary); "exact" integrates over the exact cell geometry.
 
     Returns
     -------
