@@ -1,0 +1,323 @@
+"""Coverage runs: the ideal single-integrator model and the emulated Robotarium.
+
+Both runs evaluate the policy at every step, stop at convergence (every robot within
+``tolerance`` of its own cell's centroid) or after ``max_steps``, and log the positions, the
+policy's own cost (the same cells as the control, so the log costs nothing extra) and the
+distances to the centroids. Logs use the coverage layout (rows, ``(N, 2)`` per step); the
+testbed is fed and read in its own columns ``(2, N)`` / ``(3, N)``.
+
+The testbed never imports this module; this module imports the testbed (lazily, in
+`run_testbed`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from coverage_policies.policies import CoveragePolicy, CoverageSettings, PolicyStep, get_policy
+from robotarium_sim.constants import TIME_STEP
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from robotarium_sim.safety import SafetyReport
+
+FloatArray = NDArray[np.float64]
+
+#: Convergence: every ||p_i - c_i|| below this, metres.
+DEFAULT_TOLERANCE = 0.005
+#: Step limit of a run (about 11 minutes of testbed time at 0.033 s).
+DEFAULT_MAX_STEPS = 20_000
+
+#: `initial_poses` defaults: lattice pitch (m) and the centred area it fills (m). 0.3 m keeps
+#: the projected points (0.05 m ahead) more than the barrier's 0.17 m apart; 2.7 x 1.5 keeps
+#: them more than 0.085 m (half the safety radius) inside the arena's walls.
+INITIAL_SPACING = 0.3
+INITIAL_WIDTH = 2.7
+INITIAL_HEIGHT = 1.5
+
+
+@dataclass(frozen=True, eq=False)
+class RunResult:
+    """The log of one coverage run.
+
+    Attributes
+    ----------
+    policy : the policy's registry name.
+    positions : (steps + 1, N, 2) positions at every evaluation, m (robot centres on the
+        testbed).
+    costs : (steps + 1,) the policy's own cost at each of them (H, H_p or H_v).
+    distances : (steps + 1, N) ||p_i - c_i|| at each of them, m.
+    velocities : (steps, N, 2) the policy's commanded velocities (before any barrier), m/s.
+    centroids : (N, 2) centroids at the final positions.
+    converged : True if the run stopped because max_i ||p_i - c_i|| < tolerance.
+    steps : control steps taken.
+    dt : step length, s.
+    tolerance : the convergence tolerance, m.
+    wall_time : seconds of computer time the run took.
+    headings : (steps + 1, N) robot headings (testbed runs), else None.
+    safety : the testbed's `SafetyReport` at the end (testbed runs), else None.
+    barrier_failures : certificate calls that braked (testbed runs), else 0.
+    """
+
+    policy: str
+    positions: FloatArray
+    costs: FloatArray
+    distances: FloatArray
+    velocities: FloatArray
+    centroids: FloatArray
+    converged: bool
+    steps: int
+    dt: float
+    tolerance: float
+    wall_time: float
+    headings: FloatArray | None = None
+    safety: SafetyReport | None = None
+    barrier_failures: int = 0
+
+    @property
+    def final_positions(self) -> FloatArray:
+        """(N, 2)"""
+        return self.positions[-1]
+
+    @property
+    def duration(self) -> float:
+        """Simulated time, s."""
+        return self.steps * self.dt
+
+
+class _Log:
+    """Accumulates per-step records; arrays at the end."""
+
+    def __init__(self) -> None:
+        self.positions: list[FloatArray] = []
+        self.costs: list[float] = []
+        self.distances: list[FloatArray] = []
+        self.velocities: list[FloatArray] = []
+        self.headings: list[FloatArray] = []
+
+    def record(self, p: FloatArray, step: PolicyStep) -> None:
+        self.positions.append(p.copy())
+        self.costs.append(step.cost)
+        self.distances.append(step.distances)
+
+
+def _check_run_args(tolerance: float, max_steps: int, dt: float) -> None:
+    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
+        raise ValueError(f"tolerance must be finite and positive, got {tolerance!r}")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)):
+        raise ValueError(f"max_steps must be a nonnegative integer, got {max_steps!r}")
+    if max_steps < 0:
+        raise ValueError(f"max_steps must be a nonnegative integer, got {max_steps!r}")
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be finite and positive, got {dt!r}")
+
+
+def run_ideal(
+    policy: str | CoveragePolicy,
+    settings: CoverageSettings,
+    positions: ArrayLike,
+    *,
+    dt: float = TIME_STEP,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_steps: int = DEFAULT_MAX_STEPS,
+) -> RunResult:
+    """The paper's model: ``p_i' = u_i`` integrated by explicit Euler, no bodies, no barrier.
+
+    Parameters
+    ----------
+    policy : a registry name ("lloyd", "power", "temporal") or a `CoveragePolicy`.
+    settings : speeds, gains, density, ...
+    positions : (N, 2) initial positions (coverage rows), inside the domain.
+    dt : Euler step, s; the testbed's 0.033 by default.
+    tolerance : stop when max_i ||p_i - c_i|| < tolerance, m (default 0.005).
+    max_steps : stop after this many steps in any case.
+
+    Every Euler step moves p_i a fraction ``dt k_hat_i <= dt k_i`` of the way to its centroid,
+    so while ``dt k_i <= 1`` the positions stay in the (convex) domain.
+    """
+    pol = get_policy(policy)
+    _check_run_args(tolerance, max_steps, dt)
+    p = np.array(positions, dtype=float)
+    n = settings.number_of_robots
+    if p.shape != (n, 2):
+        raise ValueError(f"positions must have shape ({n}, 2), got shape {p.shape}")
+    start = time.perf_counter()
+    log = _Log()
+    steps = 0
+    while True:
+        out = pol.step(p, settings)
+        log.record(p, out)
+        converged = bool(out.distances.max() < tolerance)
+        if converged or steps >= max_steps:
+            break
+        log.velocities.append(out.velocities)
+        p = p + dt * out.velocities
+        steps += 1
+    return RunResult(
+        policy=pol.name,
+        positions=np.array(log.positions),
+        costs=np.array(log.costs),
+        distances=np.array(log.distances),
+        velocities=np.array(log.velocities).reshape(steps, n, 2),
+        centroids=out.centroids,
+        converged=converged,
+        steps=steps,
+        dt=float(dt),
+        tolerance=float(tolerance),
+        wall_time=time.perf_counter() - start,
+    )
+
+
+def initial_poses(
+    n: int,
+    rng: np.random.Generator | int,
+    *,
+    spacing: float = INITIAL_SPACING,
+    width: float = INITIAL_WIDTH,
+    height: float = INITIAL_HEIGHT,
+) -> FloatArray:
+    """Seeded starting poses ``(3, N)`` (testbed columns ``[x; y; theta]``).
+
+    The rule of `robotarium_sim.utilities.misc.generate_initial_conditions`: ``n`` distinct
+    points of a lattice of pitch ``spacing`` centred on the origin within ``width x height``,
+    drawn without replacement, with headings uniform in ``[-pi, pi)``. Any two robots are at
+    least ``spacing`` apart. The defaults suit the barrier (see `INITIAL_SPACING`).
+    """
+    from robotarium_sim.utilities.misc import generate_initial_conditions
+
+    if rng is None:
+        raise ValueError("rng must be a numpy.random.Generator or an integer seed, got None")
+    return generate_initial_conditions(n, spacing=spacing, width=width, height=height, rng=rng)
+
+
+def run_testbed(
+    policy: str | CoveragePolicy,
+    settings: CoverageSettings,
+    poses: ArrayLike | None = None,
+    *,
+    rng: np.random.Generator | int | None = None,
+    backend: Literal["pybullet", "kinematic"] = "pybullet",
+    backend_options: Mapping[str, Any] | None = None,
+    tolerance: float = DEFAULT_TOLERANCE,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    barrier_gain: float = 100.0,
+    safety_radius: float = 0.17,
+    magnitude_limit: float = 0.2,
+    boundary_points: ArrayLike | None = None,
+    projection_distance: float = 0.05,
+    angular_velocity_limit: float = math.pi,
+    policy_point: Literal["centre", "projected"] = "centre",
+) -> RunResult:
+    """The policy on the emulated Robotarium, the standard rps pattern.
+
+    Each step: ``x = get_poses()`` ``(3, N)``; the policy at the robots' centres
+    (``policy_point="centre"``, default) or at the points ``projection_distance`` ahead
+    (``"projected"``, as the rps coverage examples do) gives ``dxi`` ``(2, N)``; that
+    velocity is applied to the projected points, certified by
+    ``create_single_integrator_barrier_certificate_with_boundary`` at the projected points,
+    mapped by ``si_to_uni_dyn`` of ``create_si_to_uni_mapping`` and sent with
+    ``set_velocities``; then ``step()``.
+
+    Parameters
+    ----------
+    policy, settings : as `run_ideal`.
+    poses : (3, N) starting poses; None draws them with `initial_poses` from ``rng``.
+    rng : Generator or seed for the starting poses (required when ``poses`` is None).
+    backend, backend_options : the Robotarium's physics.
+    tolerance, max_steps : the stop rule of `run_ideal` (distances from the point the policy
+        is evaluated at).
+    barrier_gain, safety_radius, magnitude_limit, boundary_points : the barrier certificate's
+        parameters (rps defaults; the boundary defaults to the settings' domain).
+    projection_distance, angular_velocity_limit : the SI-to-unicycle mapping's.
+    policy_point : where the policy is evaluated, see above.
+
+    The logged positions are those the policy was evaluated at; ``headings`` the robots'
+    headings; ``safety`` the Robotarium's `SafetyReport` at the end.
+
+    With the centre as the policy point the fixed point p_i = c_i is approached slowly at the
+    end: a unicycle closes the sideways part of the error only by turning, so the last few
+    millimetres can take long; a step limit is the practical stop there.
+    """
+    from robotarium_sim.robotarium import Robotarium
+    from robotarium_sim.utilities.barrier_certificates import (
+        create_single_integrator_barrier_certificate_with_boundary,
+    )
+    from robotarium_sim.utilities.transformations import create_si_to_uni_mapping
+
+    pol = get_policy(policy)
+    _check_run_args(tolerance, max_steps, TIME_STEP)
+    if policy_point not in ("centre", "projected"):
+        raise ValueError(f"policy_point must be 'centre' or 'projected', got {policy_point!r}")
+    n = settings.number_of_robots
+    if poses is None:
+        if rng is None:
+            raise ValueError("rng is required when poses is None (seeded starting poses)")
+        start_poses = initial_poses(n, rng)
+    else:
+        start_poses = np.array(poses, dtype=float)
+    if start_poses.shape != (3, n):
+        raise ValueError(f"poses must have shape (3, {n}), got shape {start_poses.shape}")
+    bounds = settings.domain.as_tuple() if boundary_points is None else boundary_points
+    barrier = create_single_integrator_barrier_certificate_with_boundary(
+        barrier_gain=barrier_gain,
+        safety_radius=safety_radius,
+        magnitude_limit=magnitude_limit,
+        boundary_points=bounds,
+    )
+    si_to_uni_dyn, uni_to_si_states = create_si_to_uni_mapping(
+        projection_distance=projection_distance, angular_velocity_limit=angular_velocity_limit
+    )
+
+    start = time.perf_counter()
+    log = _Log()
+    steps = 0
+    robotarium = Robotarium(
+        n,
+        show_figure=False,
+        sim_in_real_time=False,
+        initial_conditions=start_poses,
+        backend=backend,
+        backend_options=backend_options,
+    )
+    ids = np.arange(n)
+    with robotarium:
+        while True:
+            x = robotarium.get_poses()
+            points = uni_to_si_states(x)  # (2, N)
+            p = (x[:2] if policy_point == "centre" else points).T
+            out = pol.step(p, settings)
+            log.record(p, out)
+            log.headings.append(x[2].copy())
+            converged = bool(out.distances.max() < tolerance)
+            if converged or steps >= max_steps:
+                break
+            log.velocities.append(out.velocities)
+            dxi = barrier(out.velocities.T, points)
+            robotarium.set_velocities(ids, si_to_uni_dyn(dxi, x))
+            robotarium.step()
+            steps += 1
+        # The last get_poses() is not followed by step(): the report counts the steps taken.
+        report = robotarium.safety_report
+    return RunResult(
+        policy=pol.name,
+        positions=np.array(log.positions),
+        costs=np.array(log.costs),
+        distances=np.array(log.distances),
+        velocities=np.array(log.velocities).reshape(steps, n, 2),
+        centroids=out.centroids,
+        converged=converged,
+        steps=steps,
+        dt=TIME_STEP,
+        tolerance=float(tolerance),
+        wall_time=time.perf_counter() - start,
+        headings=np.array(log.headings),
+        safety=report,
+        barrier_failures=barrier.failures,
+    )
