@@ -138,15 +138,21 @@ def test_exact_method_without_backend_raises(monkeypatch):
         cell_moments(positions(), PAPER, kind="mw", weights=V, method="exact")
 
 
-def test_exact_method_agrees_with_grid_when_available():
-    pytest.importorskip("coverage_policies.exact")
-    exact = importlib.import_module("coverage_policies.exact")
-    if not hasattr(exact, "exact_cell_moments"):
-        pytest.skip("coverage_policies.exact has no exact_cell_moments yet")
+def test_exact_and_a_4000_by_2560_grid_agree_to_grid_accuracy():
+    # 4000 columns x 2560 rows: 0.8 mm x 0.78 mm pixels, ten times finer than the paper's.
+    p = positions()
+    for kind, w in (("voronoi", None), ("power", V), ("mw", V)):
+        m_fine, c_fine = cell_moments(p, PAPER, kind=kind, weights=w, resolution=(2560, 4000))
+        m_exact, c_exact = cell_moments(p, PAPER, kind=kind, weights=w, method="exact")
+        np.testing.assert_allclose(m_fine, m_exact, rtol=2e-4, atol=1e-7)
+        np.testing.assert_allclose(c_fine, c_exact, atol=2e-4)
+
+
+def test_exact_method_agrees_with_the_paper_grid():
     p = positions()
     for kind, w in (("voronoi", None), ("power", V), ("mw", V)):
         m_grid, c_grid = cell_moments(p, PAPER, kind=kind, weights=w)
         m_exact, c_exact = cell_moments(p, PAPER, kind=kind, weights=w, method="exact")
-        # 400 x 640 pixels: about 2e-4 relative error per cell mass (DESIGN.md section 5)
+        # 400 x 640 pixels: about 1e-3 relative error per cell mass (cut boundary pixels)
         np.testing.assert_allclose(m_grid, m_exact, rtol=2e-3, atol=1e-6)
         np.testing.assert_allclose(c_grid, c_exact, atol=2e-3)
