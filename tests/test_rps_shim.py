@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from robotarium_sim.cli import main
+from robotarium_experiments.cli import main
 from robotarium_sim.rps_shim import rps_aliases, run_script
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "swap_with_barriers.py"
@@ -62,7 +62,7 @@ def test_missing_script_exits_with_code_2(capsys: pytest.CaptureFixture[str]) ->
 def test_example_script_through_the_console_command() -> None:
     """The README's example, on the default PyBullet backend, in a fresh process."""
     result = subprocess.run(
-        [sys.executable, "-m", "robotarium_sim.cli", "script", str(EXAMPLE), "--fast"],
+        [sys.executable, "-m", "robotarium_experiments.cli", "script", str(EXAMPLE), "--fast"],
         capture_output=True,
         text=True,
         timeout=300,
