@@ -15,13 +15,16 @@ import scipy.sparse as sp
 from robotarium_sim import events
 from robotarium_sim.barriers import (
     BarrierFailureWarning,
+    WarmStart,
     build_si_barrier_qp,
+    build_si_barrier_qp_with_keys,
     constraint_residual,
     pair_cutoff_distance,
     scale_to_magnitude,
     si_pair_cutoff,
     solve_barrier_qp,
 )
+from robotarium_sim.barriers.solver import BarrierProblem
 from robotarium_sim.barriers.wheel_qp import build_unicycle_wheel_qp, wheel_matrix
 from robotarium_sim.utilities import barrier_certificates as bc
 
@@ -454,3 +457,245 @@ def test_wheel_space_qp_pruned_equals_all_pairs_and_respects_its_bounds() -> Non
         assert np.max(np.abs(answers[0])) <= 12.5 + 1e-6
     # [v; w] = D [left; right] as in the drive module.
     np.testing.assert_allclose(wheel_matrix(0.016, 0.105) @ [12.5, 12.5], [0.2, 0.0], atol=1e-15)
+
+
+# --- the fast solver: packed crowds, warm starts, verified answers -----------------------------
+
+
+def packed_crowd(seed: int, n: int = 200, spacing: float = 0.18) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points ``(2, n)`` on a hexagonal lattice filling the arena (walls ``ARENA``) and
+    nominal velocities ``(2, n)``: 0.15 m/s towards another point's start (seeded)."""
+    margin = RADIUS / 2 + 0.02
+    rows = []
+    y, row = ARENA[2] + margin, 0
+    while y <= ARENA[3] - margin:
+        xs = np.arange(
+            ARENA[0] + margin + (spacing / 2 if row % 2 else 0.0), ARENA[1] - margin, spacing
+        )
+        rows.append(np.vstack((xs, np.full(xs.size, y))))
+        y += spacing * math.sqrt(3) / 2
+        row += 1
+    x = np.hstack(rows)[:, :n]
+    assert x.shape == (2, n)
+    x = x - x.mean(axis=1, keepdims=True)
+    error = x[:, np.random.default_rng(seed).permutation(n)] - x
+    norms = np.linalg.norm(error, axis=0)
+    return x, error * np.minimum(1.0, 0.15 / np.maximum(norms, 1e-9))
+
+
+def all_wall_violation(x: np.ndarray, u: np.ndarray) -> float:
+    """Largest violation of the four wall constraints (pruned or not) over every robot."""
+    half, gain = RADIUS / 2, 0.4 * GAMMA
+    xmin, xmax, ymin, ymax = ARENA
+    lhs = np.concatenate((u[1], -u[1], u[0], -u[0]))
+    rhs = (
+        gain
+        * np.concatenate(
+            (ymax - half - x[1], x[1] - ymin - half, xmax - half - x[0], x[0] - xmin - half)
+        )
+        ** 3
+    )
+    return float(np.max(lhs - rhs))
+
+
+def test_packed_crowd_of_200_is_certified_without_braking_for_several_steps() -> None:
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    x, _ = packed_crowd(seed=11)
+    goals = x[:, np.random.default_rng(11).permutation(x.shape[1])]
+    for step in range(4):
+        error = goals - x
+        dxi = error * np.minimum(1.0, 0.15 / np.maximum(np.linalg.norm(error, axis=0), 1e-9))
+        out = certificate(dxi, x)
+        result = certificate.last_result
+        assert certificate.failures == 0, certificate.last_status
+        assert result is not None and result.ok and result.attempts == 1
+        # The verified residual, recomputed here from the problem the certificate built.
+        problem = certificate.last_problem
+        assert constraint_residual(problem, out.reshape(-1, order="F")) <= 1e-6
+        assert result.gap <= 1e-6
+        # Every pair and wall (pruned ones too) and the box hold; the answer is no brake.
+        assert all_pair_violation(x, out, GAMMA, RADIUS) <= 1e-6
+        assert all_wall_violation(x, out) <= 1e-6
+        assert np.max(np.abs(out)) <= LIMIT + 1e-6
+        assert np.mean(np.hypot(*out)) > 1e-3
+        # A crowd: hundreds of pair constraints bind, more than there are free directions.
+        assert (
+            int(np.count_nonzero(problem.G @ out.reshape(-1, order="F") >= problem.h - 1e-7)) > 400
+        )
+        x = x + DT * out
+        if step == 0:
+            cold_iterations = result.iterations
+    # Warm starts: later calls need fewer iterations than the cold first one.
+    assert result.iterations < cold_iterations
+
+
+def test_an_iterate_with_an_inaccurate_status_is_accepted_on_its_verified_residual() -> None:
+    x, dxi = packed_crowd(seed=3)
+    problem = build_si_barrier_qp(
+        dxi, x, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT, boundary=ARENA
+    )
+    result = solve_barrier_qp(problem)
+    # OSQP never reports success on this degenerate crowd within the chunks; the answer is
+    # judged by the residual and the duality gap computed from the problem.
+    assert result.status in {"maximum iterations reached", "solved inaccurate"}
+    assert result.ok and not result.polished
+    assert constraint_residual(problem, result.x) == result.residual <= 1e-6
+    barrier = BarrierProblem(problem)
+    assert barrier.gap(result.x, result.y) == pytest.approx(result.gap, abs=1e-15)
+    assert result.gap <= 1e-6
+    assert 0 < result.iterations <= 2_000
+
+
+def test_duality_gap_is_a_lower_bound_certificate() -> None:
+    rng = np.random.default_rng(5)
+    x = random_points(rng, 40, spacing=0.175, width=2.0, height=1.2)
+    problem = build_si_barrier_qp(
+        compressing_nominal(rng, x),
+        x,
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+    )
+    exact = solve_barrier_qp(problem, preset="legacy")
+    barrier = BarrierProblem(problem)
+    optimum = barrier.objective(exact.x)
+    # Weak duality: any non-negative multipliers give a value below the optimum ...
+    for _ in range(20):
+        y = rng.exponential(rng.choice([1e-3, 1e-1, 1.0]), problem.h.size + problem.q.size)
+        assert barrier.dual_value(y) <= optimum + 1e-12
+    # ... and the solver's own multipliers close the gap.
+    fast = solve_barrier_qp(problem)
+    assert fast.polished
+    assert abs(barrier.dual_value(fast.y) - optimum) <= 1e-12
+    np.testing.assert_allclose(fast.x, exact.x, atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_warm_start_gives_the_cold_answer(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    x = random_points(rng, 50, spacing=0.175, width=2.4, height=1.5)
+    dxi = compressing_nominal(rng, x)
+    warm = bc.create_single_integrator_barrier_certificate()
+    warm(dxi, x)  # the previous call the warm start comes from
+    x_next = x + DT * warm(dxi, x)
+    dxi_next = compressing_nominal(rng, x_next)
+    cold = bc.create_single_integrator_barrier_certificate()
+    cold.warm_start = False
+    answer_cold = cold(dxi_next, x_next)
+    answer_warm = warm(dxi_next, x_next)
+    assert warm.failures == cold.failures == 0
+    assert warm.last_result.polished and cold.last_result.polished
+    np.testing.assert_allclose(answer_warm, answer_cold, atol=1e-6)
+    assert warm.last_result.iterations <= cold.last_result.iterations
+
+
+def test_warm_start_on_the_crowd_is_as_good_as_cold() -> None:
+    x, dxi = packed_crowd(seed=5)
+    problem, keys = build_si_barrier_qp_with_keys(
+        dxi, x, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT, boundary=ARENA
+    )
+    cold = solve_barrier_qp(problem, row_keys=keys)
+    # From its own answer (multipliers matched by row identity) the solve ends at once.
+    again = solve_barrier_qp(
+        problem, warm_start=WarmStart(cold.x, cold.y, keys, cold.rho), row_keys=keys
+    )
+    assert again.ok and again.iterations <= 2 * 25
+    assert again.residual <= 1e-6 and again.gap <= 1e-6
+    assert np.max(np.abs(again.x - cold.x)) <= 1e-3
+
+
+def test_same_call_sequence_gives_bit_identical_answers() -> None:
+    x0, dxi = packed_crowd(seed=8)
+    runs = []
+    for _ in range(2):
+        certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+        x, answers = x0.copy(), []
+        for _ in range(3):
+            out = certificate(dxi, x)
+            answers.append(out)
+            x = x + DT * out
+        runs.append(answers)
+    for first, second in zip(*runs, strict=True):
+        np.testing.assert_array_equal(first, second)
+    # reset() forgets the warm start: the first answer comes back exactly.
+    certificate.reset()
+    np.testing.assert_array_equal(certificate(dxi, x0), runs[0][0])
+
+
+def test_an_unattainable_gap_still_returns_the_best_feasible_iterate() -> None:
+    rng = np.random.default_rng(9)
+    x = random_points(rng, 12, spacing=0.175, width=0.9, height=0.7)
+    problem = build_si_barrier_qp(
+        compressing_nominal(rng, x),
+        x,
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+    )
+    result = solve_barrier_qp(problem, gap_tolerance=-1.0)
+    # Neither attempt accepts anything (each ends when OSQP itself converges), but feasible
+    # iterates exist, so the best is returned instead of a brake.
+    assert result.attempts == 2 and result.status == "solved"
+    assert result.ok and result.residual <= 1e-6 and result.gap > -1.0
+    exact = solve_barrier_qp(problem, preset="legacy")
+    assert np.max(np.abs(result.x - exact.x)) <= 1e-4
+
+
+def test_the_solver_never_writes_to_stdout(capfd: pytest.CaptureFixture[str]) -> None:
+    rng = np.random.default_rng(12)
+    x = random_points(rng, 30, spacing=0.2, width=2.0, height=1.2)
+    cases = [compressing_nominal(rng, x), scale_to_magnitude(rng.normal(0, 0.2, x.shape), LIMIT)]
+    # A nominal input that violates one pair by a hair: the minimiser has (almost) no active
+    # set, the case in which OSQP's polishing prints "Polishing not needed".
+    pair = np.array([[0.0, 0.3], [0.0, 0.0]])
+    h = GAMMA * (0.09 - RADIUS**2) ** 3
+    barely = np.array([[(h + 1e-9) / 0.6, 0.0], [0.0, 0.0]])
+    for u in cases:
+        solve_barrier_qp(
+            build_si_barrier_qp(
+                u, x, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT
+            )
+        )
+    problem = build_si_barrier_qp(
+        barely, pair, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT
+    )
+    assert constraint_residual(problem, barely.reshape(-1, order="F")) > 0.0
+    result = solve_barrier_qp(problem)
+    assert result.ok
+    crowd_x, crowd_dxi = packed_crowd(seed=1)
+    bc.create_single_integrator_barrier_certificate_with_boundary()(crowd_dxi, crowd_x)
+    captured = capfd.readouterr()
+    assert captured.out == ""
+
+
+def test_unknown_preset_raises() -> None:
+    problem = build_si_barrier_qp(
+        np.array([[0.1, -0.1], [0.0, 0.0]]),
+        np.array([[0.0, 0.2], [0.0, 0.0]]),
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+    )
+    with pytest.raises(ValueError, match="preset must be one of"):
+        solve_barrier_qp(problem, preset="quick")
+    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate.solver_preset = "quick"
+    with pytest.raises(ValueError, match="solver_preset must be one of"):
+        certificate(np.array([[0.1, -0.1], [0.0, 0.0]]), np.array([[0.0, 0.2], [0.0, 0.0]]))
+
+
+def test_row_keys_name_pairs_and_walls() -> None:
+    x = np.array([[0.0, 0.3, 1.45], [0.0, 0.0, 0.9]])
+    problem, keys = build_si_barrier_qp_with_keys(
+        np.zeros((2, 3)),
+        x,
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+        boundary=ARENA,
+    )
+    assert keys.dtype == np.int64 and keys.size == problem.h.size == np.unique(keys).size
+    assert keys[0] == 0 * 3 + 1  # pair (0, 1) first
+    walls = keys[keys >= 9] - 9
+    # Robot 2 near the +y and +x walls: walls 0 (+y) and 2 (+x) of robot 2.
+    assert {4 * 2 + 0, 4 * 2 + 2} <= set(walls.tolist())

@@ -6,6 +6,11 @@ fails or its answer violates a kept constraint by more than the tolerance, it re
 velocity for every robot, counts the event in ``failures``, reports it to the testbed
 (:func:`robotarium_sim.events.report_barrier_failure`) and warns once per certificate with
 :class:`~robotarium_sim.barriers.failures.BarrierFailureWarning`.
+
+Each certificate remembers its last answer and starts the next solve from it (a warm start,
+:mod:`robotarium_sim.barriers.solver`): the answers depend on the sequence of calls, but the
+same sequence always gives the same bits. ``reset()`` forgets it; ``warm_start = False`` turns
+it off.
 """
 
 from __future__ import annotations
@@ -20,13 +25,17 @@ from robotarium_sim import events
 from robotarium_sim.barriers.arrays import checked_array
 from robotarium_sim.barriers.failures import BarrierFailureWarning
 from robotarium_sim.barriers.qp import (
-    RESIDUAL_TOLERANCE,
-    QPResult,
-    build_si_barrier_qp,
+    build_si_barrier_qp_with_keys,
     scale_to_magnitude,
     si_pair_cutoff,
-    solve_barrier_qp,
     start_violation,
+)
+from robotarium_sim.barriers.solver import (
+    PRESETS,
+    RESIDUAL_TOLERANCE,
+    QPResult,
+    WarmStart,
+    solve_barrier_qp,
 )
 from robotarium_sim.barriers.wheel_qp import (
     build_unicycle_wheel_qp,
@@ -89,22 +98,38 @@ class BarrierCertificate:
         constraints then demand that too-close points separate, and walls that outside points
         come back), and only an infeasible QP or a solver failure brakes; this lets robots
         recover, as the reference does. ``True``: any such start brakes at once.
+    solver_preset : str
+        ``"fast"`` (default) or ``"legacy"`` (:mod:`robotarium_sim.barriers.solver`).
+    warm_start : bool
+        Start each solve from the previous call's answer (default ``True``). The answer then
+        depends on the sequence of calls, deterministically; :meth:`reset` forgets it.
+    last_result : QPResult or None
+        The latest solver outcome (iterations, duality gap, ...), ``None`` without one.
     """
 
     def __init__(self, name: str, tolerance: float = RESIDUAL_TOLERANCE) -> None:
         self.name = name
         self.tolerance = tolerance
         self.brake_on_unsafe_start = False
+        self.solver_preset = "fast"
+        self.warm_start = True
         self.failures = 0
         self.last_problem: qpsolvers.Problem | None = None
+        self.last_result: QPResult | None = None
         self.last_residual = math.nan
         self.last_status = ""
         self._warned = False
+        self._memory: WarmStart | None = None
+
+    def reset(self) -> None:
+        """Forget the previous answer: the next call starts cold."""
+        self._memory = None
 
     def _brake(self, n: int, reason: str, stacklevel: int = 4) -> np.ndarray:
         # stacklevel 4 points at the user's call through __call__ -> certify -> _brake.
         self.failures += 1
         self.last_status = reason
+        self._memory = None
         message = f"{self.name}: {reason}; commanding zero velocity to all {n} robots"
         if not self._warned:
             self._warned = True
@@ -116,15 +141,31 @@ class BarrierCertificate:
         events.report_barrier_failure(message)
         return np.zeros((2, n))
 
-    def _solve(self, problem: qpsolvers.Problem) -> QPResult:
+    def _solve(self, problem: qpsolvers.Problem, keys: np.ndarray | None = None) -> QPResult:
+        if self.solver_preset not in PRESETS:
+            raise ValueError(f"solver_preset must be one of {PRESETS}; got {self.solver_preset!r}")
         self.last_problem = problem
-        result = solve_barrier_qp(problem, tolerance=self.tolerance)
+        result = solve_barrier_qp(
+            problem,
+            tolerance=self.tolerance,
+            preset=self.solver_preset,
+            warm_start=self._memory if self.warm_start else None,
+            row_keys=keys,
+        )
+        self.last_result = result
         self.last_residual = result.residual
         self.last_status = result.status
+        if result.ok and result.x is not None and result.y is not None:
+            # Copies: the caller may write into the answer it gets.
+            rho = result.rho if result.rho is not None or self._memory is None else self._memory.rho
+            self._memory = WarmStart(result.x.copy(), result.y.copy(), keys, rho)
+        else:
+            self._memory = None
         return result
 
     def _start(self) -> None:
         self.last_problem = None
+        self.last_result = None
         self.last_residual = math.nan
         self.last_status = ""
 
@@ -177,7 +218,7 @@ class SingleIntegratorBarrierCertificate(BarrierCertificate):
             violation = start_violation(x, self.safety_radius, self.boundary)
             if violation is not None:
                 return self._brake(n, f"unsafe start: {violation}")
-        problem = build_si_barrier_qp(
+        problem, keys = build_si_barrier_qp_with_keys(
             scale_to_magnitude(dxi, self.magnitude_limit),
             x,
             barrier_gain=self.barrier_gain,
@@ -186,7 +227,7 @@ class SingleIntegratorBarrierCertificate(BarrierCertificate):
             boundary=self.boundary,
             cutoff=self.pair_cutoff,
         )
-        result = self._solve(problem)
+        result = self._solve(problem, keys)
         if not result.ok or result.x is None:
             return self._brake(
                 n, f"QP not solved (status {result.status!r}, residual {result.residual:.2e})"
@@ -242,6 +283,14 @@ class ProjectedUnicycleBarrierCertificate:
     @property
     def last_status(self) -> str:
         return self.si_certificate.last_status
+
+    @property
+    def last_result(self) -> QPResult | None:
+        return self.si_certificate.last_result
+
+    def reset(self) -> None:
+        """Forget the previous answer (see :meth:`BarrierCertificate.reset`)."""
+        self.si_certificate.reset()
 
     def __call__(self, dxu: np.ndarray, x: np.ndarray) -> np.ndarray:
         dxu = checked_array("dxu", dxu, 2)

@@ -1,4 +1,4 @@
-"""Single-integrator barrier QP: built sparse with array operations, solved apart with OSQP.
+"""Single-integrator barrier QP: built sparse with array operations, solved apart (:mod:`.solver`).
 
 Decision vector
     ``u = [u_0x, u_0y, u_1x, u_1y, ...]``: the columns of a ``(2, N)`` velocity array in turn,
@@ -16,6 +16,12 @@ QP (the reference's, plus a box)
       ``u = 0`` satisfies every constraint, so the box bounds the QP without making it
       infeasible.
 
+Row keys
+    :func:`build_si_barrier_qp_with_keys` also names each row: pair ``(i, j)`` is
+    ``i N + j`` and wall ``w`` (0..3: +y, -y, +x, -x) of robot ``i`` is ``N^2 + 4 i + w``, so a
+    certificate can carry the multipliers of its last answer over to the next QP (warm start,
+    :mod:`.solver`).
+
 Pruning (why dropping pairs cannot change the answer)
     Over the box each component of ``u_i - u_j`` lies in ``[-2m, 2m]``, so the left side of a
     pair constraint is at most ``4 m ||d||_1 <= 4 sqrt(2) m ||d||`` (that is
@@ -32,15 +38,43 @@ Pruning (why dropping pairs cannot change the answer)
 from __future__ import annotations
 
 import math
-import warnings
-from dataclasses import dataclass
 
 import numpy as np
 import qpsolvers
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 from scipy.optimize import brentq
 from scipy.spatial import cKDTree
+
+from robotarium_sim.barriers.solver import (
+    OSQP_RETRY_SETTINGS,
+    OSQP_SETTINGS,
+    RESIDUAL_TOLERANCE,
+    QPResult,
+    constraint_residual,
+    solve_barrier_qp,
+)
+
+__all__ = [
+    "BOX_MARGIN",
+    "OSQP_RETRY_SETTINGS",
+    "OSQP_SETTINGS",
+    "RESIDUAL_TOLERANCE",
+    "WALL_GAIN_FRACTION",
+    "QPResult",
+    "all_pairs",
+    "build_si_barrier_qp",
+    "build_si_barrier_qp_with_keys",
+    "candidate_pairs",
+    "constraint_residual",
+    "inequality_matrix",
+    "pair_cutoff_distance",
+    "pair_keys",
+    "scale_to_magnitude",
+    "si_pair_cutoff",
+    "solve_barrier_qp",
+    "start_violation",
+    "wall_keys",
+]
 
 #: Relative inflation of the box in the redundancy tests: a constraint is dropped only if it
 #: holds for inputs up to ``(1 + BOX_MARGIN)`` times the box, so the solver's own tolerance on
@@ -49,36 +83,6 @@ BOX_MARGIN = 1e-3
 
 #: Wall constraints use this fraction of the barrier gain (the reference's choice).
 WALL_GAIN_FRACTION = 0.4
-
-#: Default bound on every kept constraint's violation after solving.
-RESIDUAL_TOLERANCE = 1e-6
-
-#: OSQP settings of the first attempt. Tight tolerances plus polishing give residuals far
-#: below :data:`RESIDUAL_TOLERANCE` (the residual is checked anyway). A larger initial ``rho``
-#: than OSQP's 0.1 suits these QPs, whose constraints are mostly near-active in crowds
-#: (measured: 2-3 times fewer iterations on packed configurations, no loss elsewhere).
-OSQP_SETTINGS: dict[str, float | int | bool] = {
-    "eps_abs": 1e-7,
-    "eps_rel": 1e-7,
-    "eps_prim_inf": 1e-9,
-    "eps_dual_inf": 1e-9,
-    "rho": 3.0,
-    "polishing": True,
-    "polish_refine_iter": 5,
-    # Iteration caps (not time limits, so runs stay reproducible) bound the worst case: about
-    # 0.1 ms an iteration at 200 robots in a packed crowd, where up to ~10,000 were seen.
-    "max_iter": 15_000,
-}
-
-#: Settings of the one retry when the first attempt fails or its residual is too large.
-OSQP_RETRY_SETTINGS: dict[str, float | int | bool] = {
-    **OSQP_SETTINGS,
-    "eps_abs": 1e-9,
-    "eps_rel": 1e-9,
-    "rho": 10.0,
-    "max_iter": 40_000,
-    "polish_refine_iter": 20,
-}
 
 
 def pair_cutoff_distance(barrier_gain: float, safety_radius: float, rate: float) -> float:
@@ -197,6 +201,16 @@ def inequality_matrix(
     return sp.csc_matrix(sp.coo_matrix((values, (rows, columns)), shape=shape), dtype=np.float64)
 
 
+def pair_keys(i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
+    """Row identities ``i n + j`` of pair rows ``(i, j)`` among ``n`` robots, int64."""
+    return i.astype(np.int64) * n + j.astype(np.int64)
+
+
+def wall_keys(robot: np.ndarray, wall: np.ndarray, n: int) -> np.ndarray:
+    """Row identities ``n^2 + 4 robot + wall`` of wall rows (``wall`` 0..3: +y, -y, +x, -x)."""
+    return np.int64(n) * n + 4 * robot.astype(np.int64) + wall.astype(np.int64)
+
+
 def build_si_barrier_qp(
     u_nominal: np.ndarray,
     x: np.ndarray,
@@ -233,6 +247,39 @@ def build_si_barrier_qp(
         ``P`` (2N x 2N) and ``G`` (K x 2N) sparse CSC, ``q``, ``h``, ``lb``, ``ub``; ``G`` and
         ``h`` are ``None`` when no constraint is kept.
     """
+    return build_si_barrier_qp_with_keys(
+        u_nominal,
+        x,
+        barrier_gain=barrier_gain,
+        safety_radius=safety_radius,
+        magnitude_limit=magnitude_limit,
+        boundary=boundary,
+        prune=prune,
+        cutoff=cutoff,
+    )[0]
+
+
+def build_si_barrier_qp_with_keys(
+    u_nominal: np.ndarray,
+    x: np.ndarray,
+    *,
+    barrier_gain: float,
+    safety_radius: float,
+    magnitude_limit: float,
+    boundary: np.ndarray | None = None,
+    prune: bool = True,
+    cutoff: float | None = None,
+) -> tuple[qpsolvers.Problem, np.ndarray]:
+    """:func:`build_si_barrier_qp` plus the identity of each row of ``G``.
+
+    Returns
+    -------
+    problem : qpsolvers.Problem
+    keys : numpy.ndarray of int64, shape (K,)
+        :func:`pair_keys` for pair rows, then :func:`wall_keys` for wall rows: the same pair
+        or wall has the same key from call to call, which lets a warm start carry its
+        multiplier over.
+    """
     n = x.shape[1]
     m_test = magnitude_limit * (1.0 + BOX_MARGIN)
     r2 = safety_radius * safety_radius
@@ -256,6 +303,7 @@ def build_si_barrier_qp(
     cols = [np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel()]
     vals = [np.column_stack((-2.0 * d[0], -2.0 * d[1], 2.0 * d[0], 2.0 * d[1])).ravel()]
     rhs = [pair_rhs]
+    keys = [pair_keys(i, j, n)]
 
     if boundary is not None and n:
         xmin, xmax, ymin, ymax = boundary
@@ -264,17 +312,20 @@ def build_si_barrier_qp(
         # Walls in the order +y, -y, +x, -x: component index, sign, distance to the wall.
         component = np.concatenate((2 * robots + 1, 2 * robots + 1, 2 * robots, 2 * robots))
         sign = np.repeat([1.0, -1.0, 1.0, -1.0], n)
+        wall_key = wall_keys(np.tile(robots, 4), np.repeat(np.arange(4), n), n)
         margin = np.concatenate(
             (ymax - half - x[1], x[1] - ymin - half, xmax - half - x[0], x[0] - xmin - half)
         )
         wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
         if prune:
             keep_wall = wall_rhs < m_test
-            component, sign, wall_rhs = component[keep_wall], sign[keep_wall], wall_rhs[keep_wall]
+            component, sign = component[keep_wall], sign[keep_wall]
+            wall_rhs, wall_key = wall_rhs[keep_wall], wall_key[keep_wall]
         rows.append(k + np.arange(wall_rhs.size))
         cols.append(component)
         vals.append(sign)
         rhs.append(wall_rhs)
+        keys.append(wall_key)
 
     h = np.concatenate(rhs)
     n_var = 2 * n
@@ -288,135 +339,5 @@ def build_si_barrier_qp(
     P = sp.identity(n_var, format="csc", dtype=np.float64) * 2.0
     q = -2.0 * u_nominal.reshape(n_var, order="F")
     bound = np.full(n_var, magnitude_limit)
-    return qpsolvers.Problem(P, q, G, h_vec, lb=-bound, ub=bound)
-
-
-@dataclass(frozen=True)
-class QPResult:
-    """Outcome of :func:`solve_barrier_qp`.
-
-    Attributes
-    ----------
-    x : numpy.ndarray or None, shape (n,)
-        The solution, ``None`` when the solver returned none.
-    ok : bool
-        Solver reported success and ``residual <= tolerance``.
-    residual : float
-        Largest violation of a kept constraint or bound at ``x`` (``inf`` without ``x``).
-    status : str
-        Solver status of the attempt returned; ``"nominal feasible"`` when the nominal input
-        satisfied every constraint and ``"box only"`` when only bounds were left (both solved
-        in closed form).
-    attempts : int
-        Solver runs: 0 (closed form), 1, or 2 after a retry with tighter settings.
-    """
-
-    x: np.ndarray | None
-    ok: bool
-    residual: float
-    status: str
-    attempts: int
-
-
-def constraint_residual(problem: qpsolvers.Problem, x: np.ndarray) -> float:
-    """Largest violation of ``G x <= h``, ``lb <= x <= ub`` at ``x`` (0 when all hold)."""
-    if x is None or not np.all(np.isfinite(x)):
-        return math.inf
-    worst = 0.0
-    if problem.G is not None and problem.h is not None and problem.h.size:
-        worst = max(worst, float(np.max(problem.G @ x - problem.h)))
-    if problem.lb is not None:
-        worst = max(worst, float(np.max(problem.lb - x, initial=0.0)))
-    if problem.ub is not None:
-        worst = max(worst, float(np.max(x - problem.ub, initial=0.0)))
-    return worst
-
-
-def _unconstrained_minimiser(problem: qpsolvers.Problem) -> np.ndarray:
-    """``-P^{-1} q``: the nominal input itself for a barrier QP."""
-    P = sp.csc_matrix(problem.P)
-    diagonal = P.diagonal()
-    if P.nnz == np.count_nonzero(diagonal):
-        return -problem.q / diagonal
-    return np.asarray(spla.spsolve(P, -problem.q), dtype=np.float64)
-
-
-def _box_only_solution(problem: qpsolvers.Problem) -> np.ndarray | None:
-    """Closed-form minimiser when there is no ``G`` and ``P`` is diagonal, else ``None``."""
-    if problem.G is not None or problem.A is not None:
-        return None
-    P = sp.csc_matrix(problem.P)
-    diagonal = P.diagonal()
-    if P.nnz != np.count_nonzero(diagonal):
-        return None
-    x = -problem.q / diagonal
-    if problem.lb is not None:
-        x = np.maximum(x, problem.lb)
-    if problem.ub is not None:
-        x = np.minimum(x, problem.ub)
-    return x
-
-
-def _run_osqp(
-    problem: qpsolvers.Problem, settings: dict[str, float | int | bool], initvals: np.ndarray | None
-) -> tuple[np.ndarray | None, bool, str]:
-    with warnings.catch_warnings():
-        # qpsolvers warns on every unsuccessful status; the certificate reports failures itself.
-        warnings.simplefilter("ignore")
-        solution = qpsolvers.solve_problem(
-            problem, solver="osqp", initvals=initvals, raise_error=False, **settings
-        )
-    info = solution.extras.get("info") if solution.extras else None
-    status = str(getattr(info, "status", "unknown"))
-    x = None if solution.x is None else np.asarray(solution.x, dtype=np.float64)
-    return x, bool(solution.found), status
-
-
-def solve_barrier_qp(
-    problem: qpsolvers.Problem,
-    *,
-    tolerance: float = RESIDUAL_TOLERANCE,
-    initvals: np.ndarray | None = None,
-    **osqp_settings: float | int | bool,
-) -> QPResult:
-    """Solve a barrier QP with OSQP and verify the answer.
-
-    The first attempt uses :data:`OSQP_SETTINGS` (updated by ``osqp_settings``); when the
-    solver fails or the residual exceeds ``tolerance`` the QP is solved once more with
-    :data:`OSQP_RETRY_SETTINGS`. Global solver state is never touched.
-
-    Parameters
-    ----------
-    problem : qpsolvers.Problem
-    tolerance : float
-        Largest acceptable violation of any kept constraint or bound.
-    initvals : numpy.ndarray, shape (n,), optional
-        Primal warm start.
-    **osqp_settings
-        Overrides of the first attempt's OSQP settings.
-
-    Returns
-    -------
-    QPResult
-    """
-    # When the nominal input already satisfies every constraint it is the minimiser: return
-    # it exactly, without the solver (OSQP 1.x also prints an unconditional "Polishing not
-    # needed" line to stdout on such problems, osqp/osqp#785).
-    x = _unconstrained_minimiser(problem)
-    if constraint_residual(problem, x) <= 0.0:
-        return QPResult(x, True, 0.0, "nominal feasible", 0)
-    x = _box_only_solution(problem)
-    if x is not None:
-        residual = constraint_residual(problem, x)
-        return QPResult(x, residual <= tolerance, residual, "box only", 0)
-
-    attempts = 0
-    result = QPResult(None, False, math.inf, "not run", 0)
-    for settings in ({**OSQP_SETTINGS, **osqp_settings}, OSQP_RETRY_SETTINGS):
-        attempts += 1
-        x, found, status = _run_osqp(problem, settings, initvals)
-        residual = constraint_residual(problem, x) if x is not None else math.inf
-        result = QPResult(x, found and residual <= tolerance, residual, status, attempts)
-        if result.ok or "infeasible" in status:
-            break
-    return result
+    problem = qpsolvers.Problem(P, q, G, h_vec, lb=-bound, ub=bound)
+    return problem, np.concatenate(keys)
