@@ -165,6 +165,10 @@ def test_wheel_ships_the_urdf(tmp_path: Path) -> None:
     wheel = _build_wheel(_copy_sources(tmp_path / "src"), tmp_path / "dist")
     with zipfile.ZipFile(wheel) as archive:
         assert WHEEL_MEMBER in archive.namelist()
+        # pyproject.toml lists packages by hand: every package of the tree must be shipped.
+        for top in ("robotarium_sim", "coverage_policies", "robotarium_experiments"):
+            for init in (REPO / top).rglob("__init__.py"):
+                assert init.relative_to(REPO).as_posix() in archive.namelist(), init
         shipped = archive.read(WHEEL_MEMBER).decode()
         archive.extractall(tmp_path / "unpacked")
     original = Path(gritsbot_urdf()).read_text(encoding="utf-8")
