@@ -39,11 +39,28 @@ def min_pair_distance(points: np.ndarray) -> float:
     return float(gaps[np.triu_indices(points.shape[1], 1)].min())
 
 
+def assert_safe_swap(
+    n: int,
+    controller: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    certified: Callable[[np.ndarray], np.ndarray],
+    safety_radius: float,
+) -> None:
+    """Swap ``n`` robots; all arrive within 60 s and nothing unsafe happens on the way."""
+    robotarium, elapsed, closest = run_swap(n, controller, certified)
+    report = robotarium.safety_report
+    robotarium.close()
+    assert elapsed < TIME_LIMIT - 1, "robots did not all reach their goals within 60 s"
+    assert report.collisions == 0
+    assert report.body_contacts == 0
+    assert report.barrier_failures == 0
+    assert closest >= safety_radius - 0.005
+
+
 def run_swap(
     n: int, controller: Callable[[np.ndarray, np.ndarray], np.ndarray], certified: Callable
-) -> tuple[Robotarium, float, float, np.ndarray]:
-    """Run until every robot is at its goal; return the testbed, time taken, the smallest
-    distance seen between certified points, and the final poses."""
+) -> tuple[Robotarium, float, float]:
+    """Run until every robot is at its goal; return the testbed, the time taken and the
+    smallest distance seen between certified points."""
     start, goals = ellipse_swap(n)
     robotarium = Robotarium(n, show_figure=False, sim_in_real_time=False, initial_conditions=start)
     closest = np.inf
@@ -55,7 +72,7 @@ def run_swap(
             break
         robotarium.set_velocities(np.arange(n), controller(x, goals))
         robotarium.step()
-    return robotarium, robotarium.safety_report.steps * TIME_STEP, closest, x
+    return robotarium, robotarium.safety_report.steps * TIME_STEP, closest
 
 
 @pytest.mark.parametrize("n", [10, 20])
@@ -71,14 +88,7 @@ def test_single_integrator_barrier_through_the_projection(n: int) -> None:
         dxi *= np.minimum(1.0, 0.15 / np.maximum(np.linalg.norm(dxi, axis=0), 1e-9))
         return si_to_uni(certificate(dxi, x_si), x)
 
-    robotarium, elapsed, closest, _ = run_swap(n, controller, uni_to_si_states)
-    report = robotarium.safety_report
-    robotarium.close()
-    assert elapsed < TIME_LIMIT - 1, "robots did not all reach their goals within 60 s"
-    assert report.collisions == 0
-    assert report.body_contacts == 0
-    assert report.barrier_failures == 0
-    assert closest >= certificate.safety_radius - 0.005
+    assert_safe_swap(n, controller, uni_to_si_states, certificate.safety_radius)
 
 
 @pytest.mark.parametrize("n", [10, 20])
@@ -92,14 +102,7 @@ def test_unicycle_barrier_with_boundary(n: int) -> None:
     def controller(x: np.ndarray, goals: np.ndarray) -> np.ndarray:
         return certificate(position_controller(x, goals), x)
 
-    robotarium, elapsed, closest, _ = run_swap(n, controller, uni_to_si_states)
-    report = robotarium.safety_report
-    robotarium.close()
-    assert elapsed < TIME_LIMIT - 1, "robots did not all reach their goals within 60 s"
-    assert report.collisions == 0
-    assert report.body_contacts == 0
-    assert report.barrier_failures == 0
-    assert closest >= certificate.safety_radius - 0.005
+    assert_safe_swap(n, controller, uni_to_si_states, certificate.safety_radius)
 
 
 def test_robots_driven_at_the_wall_stop_inside_it() -> None:

@@ -108,14 +108,7 @@ def create_si_to_uni_dynamics(
     gain = _check_parameter("linear_velocity_gain", linear_velocity_gain)
     limit = _check_parameter("angular_velocity_limit", angular_velocity_limit, allow_zero=True)
 
-    def si_to_uni_dyn(dxi: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        dxi, poses = _checked_velocities_and_poses(dxi, poses, "dxi")
-        c, s = np.cos(poses[2]), np.sin(poses[2])
-        v = gain * (c * dxi[0] + s * dxi[1])
-        w = limit * np.arctan2(-s * dxi[0] + c * dxi[1], v) / (np.pi / 2)
-        return np.vstack((v, np.clip(w, -limit, limit)))
-
-    return si_to_uni_dyn
+    return _heading_error_map(gain, limit, backwards=False)
 
 
 def create_si_to_uni_dynamics_with_backwards_motion(
@@ -135,14 +128,22 @@ def create_si_to_uni_dynamics_with_backwards_motion(
     gain = _check_parameter("linear_velocity_gain", linear_velocity_gain)
     limit = _check_parameter("angular_velocity_limit", angular_velocity_limit, allow_zero=True)
 
+    return _heading_error_map(gain, limit, backwards=True)
+
+
+def _heading_error_map(gain: float, limit: float, *, backwards: bool) -> VelocityMap:
+    """``v = gain (heading . dxi)``, ``w = limit * error / (pi / 2)`` clipped to the limit, the
+    heading error measured from the reversed heading where ``backwards`` and ``v < 0``."""
+
     def si_to_uni_dyn(dxi: np.ndarray, poses: np.ndarray) -> np.ndarray:
         dxi, poses = _checked_velocities_and_poses(dxi, poses, "dxi")
         c, s = np.cos(poses[2]), np.sin(poses[2])
         v = gain * (c * dxi[0] + s * dxi[1])
         normal = -s * dxi[0] + c * dxi[1]
-        # Reversing flips both the heading and its normal; v < 0 then makes -v the forward part.
-        backwards = v < 0.0
-        error = np.where(backwards, np.arctan2(-normal, -v), np.arctan2(normal, v))
+        error = np.arctan2(normal, v)
+        if backwards:
+            # Reversing flips both the heading and its normal; -v is then the forward part.
+            error = np.where(v < 0.0, np.arctan2(-normal, -v), error)
         w = limit * error / (np.pi / 2)
         return np.vstack((v, np.clip(w, -limit, limit)))
 
