@@ -5,8 +5,12 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from robotarium_sim.backends import BACKENDS
+
+if TYPE_CHECKING:
+    from robotarium_experiments.plan import Plan
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -37,7 +41,145 @@ def _build_parser() -> argparse.ArgumentParser:
     pacing.add_argument(
         "--real-time", action="store_true", help="always pace steps to 0.033 s of wall time"
     )
+
+    run = commands.add_parser(
+        "run",
+        help="run a scenario file (e.g. scenarios/paper.yaml) into a run directory",
+        description="Run every policy of a scenario from the same start, score the formations "
+        "on targets and write results.json, tables, trajectories and figures. Exit codes: 0 "
+        "done, 1 a figure or video failed, 2 bad scenario or arguments, 130 interrupted "
+        "(what finished is kept).",
+    )
+    run.add_argument("scenario", help="the scenario YAML file")
+    run.add_argument(
+        "--out", metavar="DIR", help="run directory (new or empty; default runs/<name>-<time>)"
+    )
+    run.add_argument("--video", action="store_true", help="also write the MP4s (outputs.video)")
+    _add_set(run)
+    run.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+
+    validate = commands.add_parser(
+        "validate",
+        help="check a scenario file without running it",
+        description="Validate a scenario (with any --set overrides) as `run` would, print a "
+        "summary, and exit 0; or print every problem and exit 2.",
+    )
+    validate.add_argument("scenario", help="the scenario YAML file")
+    _add_set(validate)
+    validate.add_argument(
+        "--print",
+        dest="print_resolved",
+        action="store_true",
+        help="print the resolved scenario (every default filled in) as YAML",
+    )
     return parser
+
+
+def _add_set(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a field before validation, e.g. --set robots.count=5 (value is YAML; "
+        "repeatable)",
+    )
+
+
+def _problems(source: str, problems: Sequence[str]) -> int:
+    for problem in problems:
+        print(f"robotarium-sim: {source}: {problem}", file=sys.stderr)
+    return 2
+
+
+def _load_plan(path: str, overrides: Sequence[str]) -> Plan:
+    from robotarium_experiments.plan import build_plan
+    from robotarium_experiments.scenario import load_scenario
+
+    return build_plan(load_scenario(path, overrides))
+
+
+def _summary(plan: Plan) -> str:
+    sc = plan.scenario
+    t = sc.targets
+    parts = [f"{t.sets_of_100} x 100"] if t.sets_of_100 else []
+    parts += [f"{c:,}" for c in t.counts]
+    rows, cols = sc.partition.resolution
+    return (
+        f"{sc.run_name}: {plan.number_of_robots} robots, speeds {plan.speeds.min():.4g}-"
+        f"{plan.speeds.max():.4g} m/s; {', '.join(sc.policies.names)} on {sc.backend.kind}; "
+        f"{sc.partition.method} cells {rows} x {cols}; stop at {sc.stop.tolerance:g} m or "
+        f"{sc.stop.max_steps} steps; targets {' + '.join(parts)}"
+    )
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from robotarium_experiments.scenario import ScenarioError, dump_scenario
+
+    try:
+        plan = _load_plan(args.scenario, args.overrides)
+    except ScenarioError as error:
+        return _problems(args.scenario, error.problems)
+    for warning in plan.warnings:
+        print(f"robotarium-sim: warning: {warning}", file=sys.stderr)
+    if args.print_resolved:
+        print(dump_scenario(plan.scenario), end="")
+    else:
+        print(f"{args.scenario}: ok ({_summary(plan)})")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from robotarium_experiments.outputs import check_out_dir, create_run_dir
+    from robotarium_experiments.progress import Progress
+    from robotarium_experiments.runner import EXIT_INTERRUPTED, execute
+    from robotarium_experiments.scenario import ScenarioError
+
+    overrides = list(args.overrides)
+    if args.video:
+        overrides.append("outputs.video=true")
+    # Everything is checked before the run directory exists.
+    try:
+        plan = _load_plan(args.scenario, overrides)
+    except ScenarioError as error:
+        return _problems(args.scenario, error.problems)
+    if args.out is not None:
+        bad = check_out_dir(args.out)
+        if bad:
+            for problem in bad:
+                print(f"robotarium-sim: {problem}", file=sys.stderr)
+            return 2
+    try:
+        directory = create_run_dir(plan.scenario.run_name, out=args.out)
+    except OSError as error:
+        print(f"robotarium-sim: cannot create the run directory: {error}", file=sys.stderr)
+        return 2
+    progress = Progress(quiet=args.quiet)
+    progress.note(f"{_summary(plan)}\nrun directory: {directory}")
+    try:
+        report = execute(
+            plan,
+            directory,
+            progress=progress,
+            scenario_file=args.scenario,
+            overrides=overrides,
+            argv=["robotarium-sim", *getattr(args, "argv", [])],
+        )
+    except KeyboardInterrupt:  # landed while the last files were written
+        print(f"robotarium-sim: interrupted; partial results in {directory}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception as error:
+        print(
+            f"robotarium-sim: run failed: {type(error).__name__}: {error} (what finished, and "
+            f"error.txt with the traceback, are in {directory})",
+            file=sys.stderr,
+        )
+        return 1
+    if report.status == "interrupted":
+        print(f"robotarium-sim: interrupted; what finished is in {directory}", file=sys.stderr)
+    print(directory)
+    return report.exit_code
 
 
 def _run_script(args: argparse.Namespace) -> int:
@@ -72,6 +214,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "script":
         args.args = [*args.args, *passthrough]
         return _run_script(args)
+    if passthrough:
+        print(f"robotarium-sim: unexpected arguments after --: {passthrough}", file=sys.stderr)
+        return 2
+    args.argv = argv
+    if args.command == "run":
+        return _run(args)
+    if args.command == "validate":
+        return _validate(args)
     raise AssertionError(f"unhandled command {args.command!r}")  # argparse guarantees choices
 
 

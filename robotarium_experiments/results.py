@@ -1,0 +1,274 @@
+"""results.json: building it from a run's outcomes, and checking a file against its schema.
+
+The schema is documented in the README section on scenarios (``SCHEMA_VERSION`` 1);
+`check_results` is its executable form: required keys, their types and shapes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from coverage_policies.metrics import ResponseTimes
+from coverage_policies.runs import RunResult
+
+FloatArray = NDArray[np.float64]
+
+SCHEMA_VERSION = 1
+
+#: Summary statistics stored for each rule and target set, seconds.
+STATISTICS: tuple[str, ...] = ("mean", "median", "p95", "worst")
+RULES: tuple[str, ...] = ("owner", "fastest")
+
+
+@dataclass(eq=False)
+class PolicyOutcome:
+    """One finished policy run and its scores.
+
+    Attributes
+    ----------
+    run : the `RunResult`.
+    final_poses : (N, 3) ``[x, y, theta]`` at the end (the points the policy was evaluated
+        at, with the robots' headings).
+    headings : (T+1, N) headings (the testbed's; derived from the motion on the ideal backend).
+    safety : the safety report as a dict (``SafetyReport.to_dict()`` plus ``checked_by``).
+    kind, cell_weights : the policy's partition and its weights (None, power w_i or v_i).
+    targets : count (str) -> rule -> `ResponseTimes`.
+    target_sets : per set of 100, rule -> `ResponseTimes`.
+    """
+
+    run: RunResult
+    final_poses: FloatArray
+    headings: FloatArray
+    safety: dict[str, Any]
+    kind: str
+    cell_weights: FloatArray | None
+    cost_name: str
+    targets: dict[str, dict[str, ResponseTimes]] = field(default_factory=dict)
+    target_sets: list[dict[str, ResponseTimes]] = field(default_factory=list)
+
+
+def summary(times: ResponseTimes) -> dict[str, float]:
+    """``{"mean", "median", "p95", "worst"}`` of a `ResponseTimes`, seconds."""
+    return {name: float(getattr(times, name)) for name in STATISTICS}
+
+
+def subsample_indices(length: int, points: int) -> NDArray[np.intp]:
+    """At most ``points`` indices of ``range(length)``, evenly strided, always with the last."""
+    if length <= points:
+        return np.arange(length)
+    every = -(-(length - 1) // (points - 1)) if points > 1 else length
+    idx = np.arange(0, length, every)
+    if idx[-1] != length - 1:
+        idx = np.append(idx[: points - 1], length - 1)
+    return idx
+
+
+def policy_entry(outcome: PolicyOutcome, speeds: FloatArray, history_points: int) -> dict:
+    """The results.json entry of one policy."""
+    run = outcome.run
+    idx = subsample_indices(run.costs.size, history_points)
+    return {
+        "kind": outcome.kind,
+        "cost": outcome.cost_name,
+        "cell_weights": None if outcome.cell_weights is None else outcome.cell_weights.tolist(),
+        "final_poses": outcome.final_poses.tolist(),
+        "speeds": speeds.tolist(),
+        "steps": int(run.steps),
+        "converged": bool(run.converged),
+        "tolerance": float(run.tolerance),
+        "simulated_time_s": float(run.duration),
+        "wall_time_s": float(run.wall_time),
+        "initial_cost": float(run.costs[0]),
+        "final_cost": float(run.costs[-1]),
+        "max_distance_to_centroid": float(run.distances[-1].max()),
+        "cost_history": run.costs[idx].tolist(),
+        "cost_history_steps": idx.tolist(),
+        "cost_history_subsampled": bool(idx.size < run.costs.size),
+        "safety": outcome.safety,
+        "barrier_failures": int(run.barrier_failures),
+        "targets": {
+            count: {rule: summary(t) for rule, t in rules.items()}
+            for count, rules in outcome.targets.items()
+        },
+        "target_sets": [{rule: summary(t) for rule, t in s.items()} for s in outcome.target_sets],
+    }
+
+
+# -- the checker ------------------------------------------------------------------------------
+
+_NUMBER = (int, float)
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, _NUMBER) and not isinstance(value, bool)
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _matrix(value: Any, rows: int, cols: int) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == rows
+        and all(
+            isinstance(r, list) and len(r) == cols and all(_is_number(x) for x in r) for r in value
+        )
+    )
+
+
+def _vector(value: Any, n: int | None = None) -> bool:
+    return (
+        isinstance(value, list)
+        and (n is None or len(value) == n)
+        and all(_is_number(x) for x in value)
+    )
+
+
+def _check_stats(where: str, value: Any, problems: list[str]) -> None:
+    if not isinstance(value, Mapping):
+        problems.append(f"{where}: must be an object")
+        return
+    for rule in RULES:
+        stats = value.get(rule)
+        if not isinstance(stats, Mapping):
+            problems.append(f"{where}.{rule}: missing or not an object")
+            continue
+        for name in STATISTICS:
+            if not _is_number(stats.get(name)) or stats[name] < 0:
+                problems.append(f"{where}.{rule}.{name}: must be a number >= 0")
+        if all(_is_number(stats.get(k)) for k in ("median", "p95", "worst")) and not (
+            stats["median"] <= stats["p95"] <= stats["worst"]
+        ):
+            problems.append(f"{where}.{rule}: needs median <= p95 <= worst")
+
+
+def check_results(data: Any) -> list[str]:
+    """Problems of a parsed results.json against schema version 1 (empty when it conforms)."""
+    problems: list[str] = []
+    if not isinstance(data, Mapping):
+        return ["results: must be an object"]
+    top: dict[str, tuple[type, ...]] = {
+        "schema_version": (int,),
+        "scenario": (str,),
+        "status": (str,),
+        "interrupted": (bool,),
+        "backend": (str,),
+        "seed": (int,),
+        "dt": _NUMBER,
+        "robots": (dict,),
+        "targets": (dict,),
+        "policies": (dict,),
+        "figures": (list,),
+        "videos": (list,),
+        "files": (dict,),
+        "warnings": (list,),
+        "notes": (list,),
+    }
+    for key, types in top.items():
+        if key not in data:
+            problems.append(f"{key}: missing")
+        elif not isinstance(data[key], types) or (
+            isinstance(data[key], bool) and bool not in types
+        ):
+            problems.append(f"{key}: must be of type {'/'.join(t.__name__ for t in types)}")
+    if problems:
+        return problems
+    if data["schema_version"] != SCHEMA_VERSION:
+        problems.append(f"schema_version: must be {SCHEMA_VERSION}")
+    if data["status"] not in ("complete", "interrupted", "failed"):
+        problems.append("status: must be 'complete', 'interrupted' or 'failed'")
+    if data["interrupted"] != (data["status"] == "interrupted"):
+        problems.append("interrupted: must be true exactly when status is 'interrupted'")
+    robots = data["robots"]
+    n = robots.get("count")
+    if not _is_int(n) or n < 1:
+        return [*problems, "robots.count: must be an integer >= 1"]
+    for key in ("speeds", "gains"):
+        if not _vector(robots.get(key), n):
+            problems.append(f"robots.{key}: must be a list of {n} numbers")
+    if not _matrix(robots.get("initial_poses"), n, 3):
+        problems.append(f"robots.initial_poses: must be {n} x 3 numbers")
+    targets = data["targets"]
+    counts = targets.get("counts")
+    if not (isinstance(counts, list) and all(_is_int(c) and c > 0 for c in counts)):
+        problems.append("targets.counts: must be a list of positive integers")
+        counts = []
+    sets = targets.get("sets_of_100")
+    if not _is_int(sets) or sets < 0:
+        problems.append("targets.sets_of_100: must be an integer >= 0")
+        sets = 0
+    if not data["policies"] and data["status"] == "complete":
+        problems.append("policies: a complete run has at least one policy")
+    for name, entry in data["policies"].items():
+        where = f"policies.{name}"
+        if not isinstance(entry, Mapping):
+            problems.append(f"{where}: must be an object")
+            continue
+        if not _matrix(entry.get("final_poses"), n, 3):
+            problems.append(f"{where}.final_poses: must be {n} x 3 numbers")
+        if not _vector(entry.get("speeds"), n):
+            problems.append(f"{where}.speeds: must be a list of {n} numbers")
+        if not _is_int(entry.get("steps")) or entry["steps"] < 0:
+            problems.append(f"{where}.steps: must be an integer >= 0")
+        if not isinstance(entry.get("converged"), bool):
+            problems.append(f"{where}.converged: must be true or false")
+        history = entry.get("cost_history")
+        steps_at = entry.get("cost_history_steps")
+        if not _vector(history) or not history:
+            problems.append(f"{where}.cost_history: must be a non-empty list of numbers")
+        elif not (
+            isinstance(steps_at, list)
+            and len(steps_at) == len(history)
+            and all(_is_int(s) for s in steps_at)
+            and steps_at == sorted(steps_at)
+            and _is_int(entry.get("steps"))
+            and steps_at[-1] == entry["steps"]
+        ):
+            problems.append(
+                f"{where}.cost_history_steps: must be increasing step numbers, one per cost, "
+                "ending at steps"
+            )
+        safety = entry.get("safety")
+        if not isinstance(safety, Mapping):
+            problems.append(f"{where}.safety: must be an object")
+        else:
+            for key in ("collisions", "boundary_violations", "steps"):
+                if not _is_int(safety.get(key)) or safety[key] < 0:
+                    problems.append(f"{where}.safety.{key}: must be an integer >= 0")
+        scored = entry.get("targets")
+        if not isinstance(scored, Mapping):
+            problems.append(f"{where}.targets: must be an object")
+        else:
+            # Policies are scored together after the runs; an interrupted run may have none.
+            if scored or data["status"] == "complete":
+                missing = {str(c) for c in counts} - set(scored)
+                if missing:
+                    problems.append(f"{where}.targets: missing counts {sorted(missing)}")
+            for count, value in scored.items():
+                if not (isinstance(count, str) and count.isdigit()):
+                    problems.append(f"{where}.targets: key {count!r} must be a count string")
+                _check_stats(f"{where}.targets.{count}", value, problems)
+        target_sets = entry.get("target_sets")
+        if not isinstance(target_sets, list):
+            problems.append(f"{where}.target_sets: must be a list")
+        else:
+            if target_sets or data["status"] == "complete":
+                if len(target_sets) != sets:
+                    problems.append(f"{where}.target_sets: must have {sets} entries")
+            for i, value in enumerate(target_sets):
+                _check_stats(f"{where}.target_sets[{i}]", value, problems)
+    for i, item in enumerate(data["figures"]):
+        if not isinstance(item, str):
+            problems.append(f"figures[{i}]: must be a relative path string")
+    for i, item in enumerate(data["videos"]):
+        if not (isinstance(item, Mapping) and isinstance(item.get("file"), str)):
+            problems.append(f"videos[{i}]: must be an object with a 'file' path")
+        elif not _is_int(item.get("frames")):
+            problems.append(f"videos[{i}].frames: must be an integer")
+    return problems
