@@ -222,8 +222,8 @@ def run_testbed(
     (``"projected"``, as the rps coverage examples do) gives ``dxi`` ``(2, N)``; that
     velocity is applied to the projected points, certified by
     ``create_single_integrator_barrier_certificate_with_boundary`` at the projected points,
-    mapped by ``si_to_uni_dyn`` of ``create_si_to_uni_mapping`` and sent with
-    ``set_velocities``; then ``step()``.
+    mapped by ``si_to_uni_dyn`` of ``create_si_to_uni_mapping``, scaled so that no wheel
+    exceeds its limit (curvature kept) and sent with ``set_velocities``; then ``step()``.
 
     Parameters
     ----------
@@ -245,6 +245,7 @@ def run_testbed(
     end: a unicycle closes the sideways part of the error only by turning, so the last few
     millimetres can take long; a step limit is the practical stop there.
     """
+    from robotarium_sim.drive import scale_to_wheel_limit
     from robotarium_sim.robotarium import Robotarium
     from robotarium_sim.utilities.barrier_certificates import (
         create_single_integrator_barrier_certificate_with_boundary,
@@ -300,7 +301,8 @@ def run_testbed(
                 break
             log.velocities.append(out.velocities)
             dxi = barrier(out.velocities.T, points)
-            robotarium.set_velocities(ids, si_to_uni_dyn(dxi, x))
+            # Within the wheel limit by scaling, not by the testbed's per-wheel clipping.
+            robotarium.set_velocities(ids, scale_to_wheel_limit(si_to_uni_dyn(dxi, x)))
             robotarium.step()
             steps += 1
         # The last get_poses() is not followed by step(): the report counts the steps taken.

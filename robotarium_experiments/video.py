@@ -1,18 +1,19 @@
 """Offline videos of a run, headless and without a GPU: MP4 (H.264, yuv420p) via imageio-ffmpeg,
 whose bundled ffmpeg binary means no system ffmpeg is needed.
 
-- `write_topdown_video`: the arena from above, drawn by matplotlib's Agg canvas into an RGB
-  array: density background, cells of the current positions (grid labels on a coarse grid,
-  recomputed every frame), robots with heading arrows, numbers and trails. One figure is
-  reused; only the moving artists change between frames.
+- `write_topdown_video`: the arena from above, drawn by matplotlib's Agg canvas: density
+  background, cells of the current positions (filled from a coarse label grid recomputed every
+  frame, outlined exactly for up to 20 robots), robots with heading arrows, numbers and
+  trails. One figure is reused and only what moves is drawn again (`TopDownFrames`).
 - `write_camera_video`: a 3-D view rendered by PyBullet in a private ``DIRECT`` client: the
-  arena's floor and low walls, the GRITSbot URDF reset to each frame's poses. TinyRenderer (CPU,
-  always there) or the EGL plugin, which on a machine without a GPU runs on Mesa's software
-  rasteriser (llvmpipe) when Debian's libegl1, libegl-mesa0 and libgl1-mesa-dri are installed.
+  arena's floor and low walls, the GRITSbot URDF reset to each frame's poses (`CameraScene`).
+  TinyRenderer (CPU, always there) or the EGL plugin, which without a GPU runs on Mesa's
+  software rasteriser (llvmpipe) when Debian's libegl1, libegl-mesa0 and libgl1-mesa-dri are
+  installed; on a 2-core machine it is no faster than TinyRenderer at 640 x 400.
 
 The EGL plugin ends the whole process (``exit(1)``, "failed to EGL with glad.") when it finds no
-usable EGL, so it is first tried in a child process (`egl_status`, once per process and
-environment); only if that child renders is the plugin loaded here.
+usable EGL, so it is first tried in a child process on the same scene (`egl_status`, once per
+process and environment); only if that child renders is the plugin loaded here.
 
 Both writers go to a temporary name beside ``path`` and rename it when the video is complete.
 """
@@ -27,6 +28,7 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
 import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
@@ -561,7 +563,7 @@ def egl_status() -> tuple[bool, str]:
 
 def _egl_self_test() -> None:
     """The child process of `egl_status`: a small frame of the real scene through EGL."""
-    scene = CameraScene(Domain(), 2, (64, 40), egl=True)
+    scene = CameraScene(Domain(), 2, (64, 40), egl=True, quiet=False)  # let it say why
     try:
         rgb = scene.render(np.array([[-0.5, 0.0], [0.5, 0.0]]), np.zeros(2))
     finally:
@@ -662,10 +664,11 @@ class CameraScene:
     """The arena and ``n`` GRITSbots in a private PyBullet ``DIRECT`` client, rendered by a
     fixed camera.
 
-    Every body has an explicit box or URDF visual, and with EGL the plugin is loaded before
-    any body exists: the EGL plugin crashes the process on a body without a visual shape (a
-    bare plane) or on a mesh visual created first, and renders nothing for bodies created
-    before it.
+    Every body has an explicit visual, the first ones boxes, and with EGL the plugin is loaded
+    before any body exists and its shadows are off: on this pybullet (3.2.7) the EGL plugin
+    crashes the process on a body without a visual shape (a bare plane) or on a mesh visual
+    created first, renders nothing for bodies created before it, and its shadow map streaks
+    the floor.
 
     Parameters
     ----------
@@ -674,9 +677,12 @@ class CameraScene:
     size : (width, height) of the frames.
     egl : render with the EGL plugin (the caller checked `egl_status`) instead of
         TinyRenderer. RuntimeError if the plugin does not load.
+    quiet : silence what the EGL plugin prints while it loads.
     """
 
-    def __init__(self, domain: Domain, n: int, size: tuple[int, int], *, egl: bool) -> None:
+    def __init__(
+        self, domain: Domain, n: int, size: tuple[int, int], *, egl: bool, quiet: bool = True
+    ) -> None:
         self.size = size
         self.domain = domain
         self.renderer = "egl" if egl else "tiny"
@@ -690,11 +696,14 @@ class CameraScene:
                 plugin_path = _egl_plugin_path()
                 if plugin_path is None:
                     raise RuntimeError(f"this pybullet has no {_EGL_PLUGIN_MODULE} plugin")
-                with _quiet(1, 2):
+                with _quiet(1, 2) if quiet else contextlib.nullcontext():
                     plugin = pybullet.loadPlugin(plugin_path, _EGL_PLUGIN_NAME, physicsClientId=cid)
                 if plugin < 0:
                     raise RuntimeError(f"loading the EGL plugin returned {plugin}")
                 self._plugin = plugin
+                pybullet.configureDebugVisualizer(
+                    pybullet.COV_ENABLE_SHADOWS, 0, physicsClientId=cid
+                )
             self._flag = pybullet.ER_BULLET_HARDWARE_OPENGL if egl else pybullet.ER_TINY_RENDERER
             self._build_arena(cid)
             self._robots, self._com = self._load_robots(cid, n)
@@ -727,18 +736,40 @@ class CameraScene:
         )
 
     def _build_arena(self, cid: int) -> None:
-        """The ground plane (drawn as the arena's surface) and four low walls."""
+        """Four low walls, then the arena's surface: one upward-facing quad (a box's top face
+        would be shaded by its corners' slanted normals in the EGL renderer) on the ground
+        plane's collision shape."""
         d = self.domain
         xm, ym = 0.5 * (d.xmin + d.xmax), 0.5 * (d.ymin + d.ymax)
         hw, hh = 0.5 * d.width, 0.5 * d.height
-        plane = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=cid)
-        self._box(cid, (hw, hh, 0.001), (xm, ym, -0.001), (0.93, 0.93, 0.9, 1.0), plane)
         t, z = WALL_THICKNESS, 0.5 * WALL_HEIGHT
         wall = (0.25, 0.27, 0.3, 1.0)
         self._box(cid, (hw + t, 0.5 * t, z), (xm, d.ymin - 0.5 * t, z), wall)
         self._box(cid, (hw + t, 0.5 * t, z), (xm, d.ymax + 0.5 * t, z), wall)
         self._box(cid, (0.5 * t, hh, z), (d.xmin - 0.5 * t, ym, z), wall)
         self._box(cid, (0.5 * t, hh, z), (d.xmax + 0.5 * t, ym, z), wall)
+        # The EGL plugin reads meshes only from files, so the quad is a small OBJ file.
+        with tempfile.TemporaryDirectory(prefix="robotarium-floor-") as folder:
+            obj = Path(folder) / "floor.obj"
+            obj.write_text(
+                f"v {d.xmin!r} {d.ymin!r} 0\nv {d.xmax!r} {d.ymin!r} 0\n"
+                f"v {d.xmax!r} {d.ymax!r} 0\nv {d.xmin!r} {d.ymax!r} 0\n"
+                "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+                "f 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n"
+            )
+            floor = pybullet.createVisualShape(
+                pybullet.GEOM_MESH,
+                fileName=str(obj),
+                rgbaColor=[0.93, 0.93, 0.9, 1.0],
+                physicsClientId=cid,
+            )
+        plane = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=cid)
+        pybullet.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=plane,
+            baseVisualShapeIndex=floor,
+            physicsClientId=cid,
+        )
 
     @staticmethod
     def _load_robots(cid: int, n: int) -> tuple[list[int], tuple[float, float, float]]:

@@ -50,3 +50,16 @@ def clip_wheel_speeds(
     """
     exceeded = np.any(np.abs(wheel_speeds) > limit, axis=0)
     return np.clip(wheel_speeds, -limit, limit), exceeded
+
+
+def scale_to_wheel_limit(velocities: np.ndarray, limit: float = MAX_WHEEL_SPEED) -> np.ndarray:
+    """Shrink each robot's ``[v; w]`` (2, N) so that neither wheel exceeds ``limit``.
+
+    Both components of a column are scaled by the same factor, so the path's curvature is
+    kept; the testbed's per-wheel clipping instead changes the direction of travel.
+    """
+    peak = np.max(np.abs(unicycle_to_wheels(velocities)), axis=0)
+    # A hair inside the limit, so rounding in the testbed's own conversion cannot exceed it.
+    target = limit * (1.0 - 1e-9)
+    factor = np.minimum(1.0, target / np.maximum(peak, np.finfo(float).tiny))
+    return velocities * factor

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from robotarium_sim.constants import COLLISION_CHECK_OFFSET, COLLISION_DIAMETER
 from robotarium_sim.safety import SafetyMonitor, SafetyReport, colliding_pairs
@@ -70,3 +71,15 @@ def test_monitor_without_events_is_ok() -> None:
     monitor = SafetyMonitor(2)
     monitor.record_poses(np.array([[-0.5, 0.5], [0.0, 0.0], [0.0, 0.0]]), NO_CONTACTS)
     assert monitor.report.ok
+
+
+def test_scaling_to_the_wheel_limit_keeps_the_curvature() -> None:
+    from robotarium_sim.drive import scale_to_wheel_limit, unicycle_to_wheels
+
+    commands = np.array([[0.2, 0.05, -0.15], [np.pi, 0.1, 2.0]])
+    scaled = scale_to_wheel_limit(commands)
+    wheels = unicycle_to_wheels(scaled)
+    assert np.max(np.abs(wheels[:, [0, 2]]), axis=0) == pytest.approx([12.5, 12.5])
+    assert np.all(np.abs(wheels) <= 12.5)
+    np.testing.assert_array_equal(scaled[:, 1], commands[:, 1])  # within the limit: untouched
+    np.testing.assert_allclose(scaled[1] / scaled[0], commands[1] / commands[0])
