@@ -61,5 +61,5 @@ def scale_to_wheel_limit(velocities: np.ndarray, limit: float = MAX_WHEEL_SPEED)
     peak = np.max(np.abs(unicycle_to_wheels(velocities)), axis=0)
     # A hair inside the limit, so rounding in the testbed's own conversion cannot exceed it.
     target = limit * (1.0 - 1e-9)
-    factor = np.minimum(1.0, target / np.maximum(peak, np.finfo(float).tiny))
+    factor = target / np.maximum(peak, target)  # 1 where already within the limit
     return velocities * factor
