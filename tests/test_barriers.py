@@ -24,7 +24,7 @@ from robotarium_sim.barriers import (
     si_pair_cutoff,
     solve_barrier_qp,
 )
-from robotarium_sim.barriers.solver import BarrierProblem
+from robotarium_sim.barriers.problem import BarrierProblem
 from robotarium_sim.barriers.wheel_qp import build_unicycle_wheel_qp, wheel_matrix
 from robotarium_sim.utilities import barrier_certificates as bc
 
