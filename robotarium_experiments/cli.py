@@ -72,6 +72,28 @@ def _build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="print the resolved scenario (every default filled in) as YAML",
     )
+
+    sweep = commands.add_parser(
+        "sweep",
+        help="run a sweep file: one scenario over many seeds and field values, on Dask",
+        description="Expand a sweep file into scenario variants and run each as one Dask task "
+        "(a local cluster by default), writing each finished run into DIR/runs/ as it arrives; "
+        "started again, it runs only what is not done. Then summary.md, summary.csv and "
+        "summary.png. Exit codes: 0 done, 1 some variants failed (see DIR/failures/), 2 bad "
+        "sweep file or arguments, 130 interrupted (finished runs are kept).",
+    )
+    sweep.add_argument("sweep", help="the sweep YAML file, e.g. scenarios/sweep_paper.yaml")
+    sweep.add_argument(
+        "--scheduler", metavar="ADDRESS", help="an existing Dask scheduler, e.g. tcp://host:8786"
+    )
+    sweep.add_argument(
+        "--workers", type=int, metavar="N", help="local cluster worker processes (default: cores)"
+    )
+    sweep.add_argument(
+        "--serial", action="store_true", help="run the tasks one by one in this process, no Dask"
+    )
+    sweep.add_argument("--out", metavar="DIR", help="sweep directory (default sweeps/<name>)")
+    sweep.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     return parser
 
 
@@ -182,6 +204,57 @@ def _run(args: argparse.Namespace) -> int:
     return report.exit_code
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from robotarium_experiments.sweep import SweepError, expand, load_sweep, run_sweep
+
+    given = [args.scheduler is not None, args.workers is not None, args.serial]
+    if sum(given) > 1:
+        print("robotarium-sim: give one of --scheduler, --workers, --serial", file=sys.stderr)
+        return 2
+    if args.workers is not None and args.workers < 1:
+        print(f"robotarium-sim: --workers must be >= 1, got {args.workers}", file=sys.stderr)
+        return 2
+    try:
+        spec, base, _ = load_sweep(args.sweep)
+        variants = expand(spec, base)
+    except SweepError as error:
+        return _problems(args.sweep, error.problems)
+    out = Path(args.out) if args.out is not None else Path("sweeps") / str(spec.name)
+    if out.exists() and not out.is_dir():
+        print(f"robotarium-sim: --out {out}: exists and is not a directory", file=sys.stderr)
+        return 2
+    try:
+        report = run_sweep(
+            spec,
+            variants,
+            out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            serial=args.serial,
+            sweep_text=Path(args.sweep).read_text(encoding="utf-8"),
+            quiet=args.quiet,
+        )
+    except KeyboardInterrupt:  # landed outside the task loop (start-up or shutdown)
+        print(f"robotarium-sim: interrupted; finished runs are in {out}", file=sys.stderr)
+        return 130
+    except OSError as error:
+        # An unreachable scheduler surfaces as OSError (TimeoutError) from the client.
+        print(f"robotarium-sim: sweep failed: {type(error).__name__}: {error}", file=sys.stderr)
+        return 2
+    if report.interrupted:
+        print(f"robotarium-sim: interrupted; finished runs are in {out}", file=sys.stderr)
+    elif report.failed:
+        print(
+            f"robotarium-sim: {len(report.failed)} of {report.total} variants failed; see "
+            f"{out / 'failures'}",
+            file=sys.stderr,
+        )
+    print(out)
+    return report.exit_code
+
+
 def _run_script(args: argparse.Namespace) -> int:
     from robotarium_sim.rps_shim import run_script
 
@@ -222,6 +295,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _run(args)
     if args.command == "validate":
         return _validate(args)
+    if args.command == "sweep":
+        return _sweep(args)
     raise AssertionError(f"unhandled command {args.command!r}")  # argparse guarantees choices
 
 

@@ -22,7 +22,10 @@ from robotarium_experiments.scenario import (
 )
 
 REPO = Path(__file__).resolve().parents[1]
-SCENARIOS = sorted((REPO / "scenarios").glob("*.yaml"))
+# Sweep files (sweep_*.yaml) sit beside the scenarios they vary; they are not scenarios.
+SCENARIOS = sorted(
+    p for p in (REPO / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_")
+)
 BUNDLED = {"paper", "paper_published_speeds", "two_robots", "uniform", "fifty_robots"}
 
 

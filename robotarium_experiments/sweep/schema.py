@@ -1,0 +1,212 @@
+"""Sweep files: which base scenario, and what varies over the runs.
+
+A sweep file is strict YAML (the scenario loader's rules). Example::
+
+    name: paper_seeds
+    base: paper.yaml              # relative to this file
+    fixed:                        # dotted scenario keys set in every run
+      backend.kind: ideal
+    seeds: 50                     # robots.initial.seed = 0..49 (or a list of seeds)
+    vary:                         # dotted key -> list of values
+      robots.count: [6, 10]
+    mode: grid                    # or random, with samples and sample_seed
+
+`load_sweep` returns the validated `SweepSpec` and the parsed base scenario data; problems are
+raised as `SweepError`, one message per problem, ``path: what is wrong``.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from robotarium_experiments.scenario import (
+    PolicyName,
+    ScenarioError,
+    apply_overrides,
+    format_validation_error,
+    parse_yaml,
+    read_scenario_data,
+)
+
+_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
+#: The scenario field the seeds go into by default: the seed of the initial poses alone, so
+#: the targets stay the same across seeds.
+DEFAULT_SEED_FIELD = "robots.initial.seed"
+#: Outputs every task runs with (figures and video are per-run work nobody reads in a sweep).
+TASK_OUTPUTS = {"outputs.figures": False, "outputs.video": False}
+
+
+class SweepError(ValueError):
+    """A sweep file that cannot be run; ``problems`` holds one message per problem."""
+
+    def __init__(self, problems: list[str]) -> None:
+        self.problems = list(problems)
+        super().__init__("\n".join(self.problems))
+
+
+class SweepSpec(BaseModel):
+    """A sweep file."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
+    name: Annotated[str, Field(pattern=_NAME_PATTERN, max_length=100)] | None = None
+    description: str = ""
+    base: str
+    fixed: dict[str, Any] = Field(default_factory=dict)
+    seeds: (
+        Annotated[int, Field(ge=1)]
+        | Annotated[list[Annotated[int, Field(ge=0)]], Field(min_length=1)]
+        | None
+    ) = None
+    seed_field: str = DEFAULT_SEED_FIELD
+    vary: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(default_factory=dict)
+    mode: Literal["grid", "random"] = "grid"
+    samples: Annotated[int, Field(ge=1)] | None = None
+    sample_seed: Annotated[int, Field(ge=0)] = 0
+    trajectories: bool = False
+    target_count: Annotated[int, Field(ge=1)] | None = None
+    reference: PolicyName = "temporal"
+
+    @model_validator(mode="after")
+    def _check(self) -> SweepSpec:
+        problems: list[str] = []
+        if self.mode == "random" and self.samples is None:
+            problems.append("samples: required when mode is 'random'")
+        if self.mode == "grid" and self.samples is not None:
+            problems.append("samples: only when mode is 'random'")
+        if self.mode == "random" and not self.vary:
+            problems.append("vary: mode 'random' samples from vary, which is empty")
+        if isinstance(self.seeds, list) and len(set(self.seeds)) != len(self.seeds):
+            problems.append(f"seeds: a seed is listed twice in {self.seeds}")
+        if self.seeds is not None and self.seed_field in self.vary:
+            problems.append(f"vary.{self.seed_field}: also set by seeds")
+        for key, values in self.vary.items():
+            for i, value in enumerate(values):
+                if value in values[:i]:
+                    problems.append(f"vary.{key}[{i}]: {value!r} is listed twice")
+                if not _finite(value):
+                    problems.append(f"vary.{key}[{i}]: NaN and infinity are not allowed")
+            if key in self.fixed:
+                problems.append(f"vary.{key}: also in fixed")
+        for key, value in self.fixed.items():
+            if not _finite(value):
+                problems.append(f"fixed.{key}: NaN and infinity are not allowed")
+        if problems:
+            raise ValueError("; ".join(problems))
+        return self
+
+    @property
+    def seed_list(self) -> list[int] | None:
+        """The seeds, or None when the sweep does not vary them."""
+        if self.seeds is None:
+            return None
+        return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
+
+    @property
+    def combinations(self) -> int:
+        """How many combinations the grid of ``vary`` has (1 if nothing varies)."""
+        return math.prod(len(v) for v in self.vary.values())
+
+
+def _finite(value: Any) -> bool:
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, list):
+        return all(_finite(v) for v in value)
+    if isinstance(value, dict):
+        return all(_finite(v) for v in value.values())
+    return True
+
+
+def override_strings(overrides: dict[str, Any]) -> list[str]:
+    """``{"robots.count": 5}`` -> ``["robots.count=5"]`` for `apply_overrides`.
+
+    The values are written as JSON, which the scenario loader parses back to the same value.
+    """
+    import json
+
+    return [f"{key}={json.dumps(value)}" for key, value in overrides.items()]
+
+
+def validate_sweep_data(data: Any, *, default_name: str) -> SweepSpec:
+    """Validate a parsed sweep file; `SweepError` listing every problem."""
+    if not isinstance(data, dict):
+        raise SweepError([f"sweep: must be a mapping, got {type(data).__name__}"])
+    try:
+        spec = SweepSpec.model_validate(data)
+    except ValidationError as error:
+        problems: list[str] = []
+        for line in format_validation_error(error):
+            # Our own cross-field checks arrive as one "; "-joined message at the top level.
+            head, _, rest = line.partition(": ")
+            if head == "scenario" and rest.startswith("Value error, "):
+                problems.extend(rest.removeprefix("Value error, ").split("; "))
+            else:
+                problems.append(
+                    line.replace("scenario", "sweep", 1) if head == "scenario" else line
+                )
+        raise SweepError(problems) from None
+    if spec.name is None:
+        spec = spec.model_copy(update={"name": default_name})
+    return spec
+
+
+def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
+    """Read and validate a sweep file and its base scenario.
+
+    Returns
+    -------
+    spec : the sweep.
+    base : the base scenario's parsed YAML with ``fixed`` and the task outputs applied.
+    base_path : the base scenario file (resolved against the sweep file's directory).
+
+    Raises
+    ------
+    SweepError
+        The file is missing or invalid, the base scenario cannot be read, or a key of
+        ``fixed``, ``vary`` or ``seed_field`` names no scenario field. A value that makes one
+        variant invalid is not an error here: that variant fails alone when the sweep runs.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise SweepError(["sweep file not found" if not p.exists() else "is not a file"])
+    try:
+        data = parse_yaml(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as error:
+        raise SweepError([f"cannot read: {error}"]) from None
+    except ScenarioError as error:  # YAML syntax or duplicate keys
+        raise SweepError(error.problems) from None
+    spec = validate_sweep_data(data, default_name=p.stem)
+    base_path = (p.parent / spec.base).resolve()
+    try:
+        base = read_scenario_data(base_path)
+    except ScenarioError as error:
+        raise SweepError([f"base: {base_path}: {m}" for m in error.problems]) from None
+    if base is None:
+        base = {}
+    if not isinstance(base, dict):
+        raise SweepError([f"base: {base_path}: must be a mapping of sections"])
+    fixed = {**spec.fixed, **TASK_OUTPUTS}
+    fixed.setdefault("outputs.trajectories", spec.trajectories)
+    try:
+        base = apply_overrides(base, override_strings(fixed))
+    except ScenarioError as error:
+        raise SweepError([f"fixed: {m}" for m in error.problems]) from None
+    # Every varied key must name a field; checked with each key's first value.
+    probe = {key: values[0] for key, values in spec.vary.items()}
+    if spec.seed_list is not None:
+        probe[spec.seed_field] = spec.seed_list[0]
+    problems: list[str] = []
+    for key, value in probe.items():
+        try:
+            apply_overrides(base, override_strings({key: value}))
+        except ScenarioError as error:
+            where = "seed_field" if key == spec.seed_field and key not in spec.vary else "vary"
+            problems += [f"{where}: {m}" for m in error.problems]
+    if problems:
+        raise SweepError(problems)
+    return spec, base, base_path
