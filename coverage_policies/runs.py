@@ -107,6 +107,35 @@ class _Log:
         self.costs.append(step.cost)
         self.distances.append(step.distances)
 
+    def result(
+        self,
+        policy: str,
+        last: PolicyStep,
+        *,
+        converged: bool,
+        steps: int,
+        dt: float,
+        tolerance: float,
+        started: float,
+        **extra: Any,
+    ) -> RunResult:
+        """The finished run; ``extra`` holds the testbed's fields."""
+        n = last.centroids.shape[0]
+        return RunResult(
+            policy=policy,
+            positions=np.array(self.positions),
+            costs=np.array(self.costs),
+            distances=np.array(self.distances),
+            velocities=np.array(self.velocities).reshape(steps, n, 2),
+            centroids=last.centroids,
+            converged=converged,
+            steps=steps,
+            dt=float(dt),
+            tolerance=float(tolerance),
+            wall_time=time.perf_counter() - started,
+            **extra,
+        )
+
 
 def _check_run_args(tolerance: float, max_steps: int, dt: float) -> None:
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
@@ -160,18 +189,8 @@ def run_ideal(
         log.velocities.append(out.velocities)
         p = p + dt * out.velocities
         steps += 1
-    return RunResult(
-        policy=pol.name,
-        positions=np.array(log.positions),
-        costs=np.array(log.costs),
-        distances=np.array(log.distances),
-        velocities=np.array(log.velocities).reshape(steps, n, 2),
-        centroids=out.centroids,
-        converged=converged,
-        steps=steps,
-        dt=float(dt),
-        tolerance=float(tolerance),
-        wall_time=time.perf_counter() - start,
+    return log.result(
+        pol.name, out, converged=converged, steps=steps, dt=dt, tolerance=tolerance, started=start
     )
 
 
@@ -307,18 +326,14 @@ def run_testbed(
             steps += 1
         # The last get_poses() is not followed by step(): the report counts the steps taken.
         report = robotarium.safety_report
-    return RunResult(
-        policy=pol.name,
-        positions=np.array(log.positions),
-        costs=np.array(log.costs),
-        distances=np.array(log.distances),
-        velocities=np.array(log.velocities).reshape(steps, n, 2),
-        centroids=out.centroids,
+    return log.result(
+        pol.name,
+        out,
         converged=converged,
         steps=steps,
         dt=TIME_STEP,
-        tolerance=float(tolerance),
-        wall_time=time.perf_counter() - start,
+        tolerance=tolerance,
+        started=start,
         headings=np.array(log.headings),
         safety=report,
         barrier_failures=barrier.failures,
