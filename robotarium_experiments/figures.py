@@ -41,6 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from coverage_policies.densities import Density, Uniform, as_density
 from coverage_policies.domain import Domain
 from coverage_policies.exact import build_cells
+from coverage_policies.exact.cells import check_weights
 from coverage_policies.partitions import GridPartitioner, check_positions
 
 FloatArray = NDArray[np.float64]
@@ -165,20 +166,10 @@ def inside(positions: FloatArray, domain: Domain) -> FloatArray:
 
 def check_figure_weights(kind: str, weights: ArrayLike | None, n: int) -> FloatArray | None:
     """Weights ``(n,)`` for ``kind``: None for "voronoi", speeds (> 0) for "mw", power weights
-    for "power"; ValueError naming what is wrong."""
+    for "power"; ValueError naming what is wrong (the exact geometry's checks)."""
     if kind == "voronoi":
         return None
-    if weights is None:
-        what = "speeds" if kind == "mw" else "power weights"
-        raise ValueError(f"weights ({what}, shape ({n},)) are required for kind={kind!r}")
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (n,):
-        raise ValueError(f"weights must have shape ({n},) for {n} robots, got shape {w.shape}")
-    if not np.all(np.isfinite(w)):
-        raise ValueError(f"weights must be finite, got {w.tolist()}")
-    if kind == "mw" and np.any(w <= 0):
-        raise ValueError(f"weights (speeds) must be positive for kind='mw', got {w.tolist()}")
-    return w
+    return check_weights(kind, weights, n, name="weights")
 
 
 # -- drawing blocks -------------------------------------------------------------------------

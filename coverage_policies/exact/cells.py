@@ -93,16 +93,21 @@ def check_domain(domain: Iterable[float] | None) -> tuple[float, float, float, f
     return xmin, xmax, ymin, ymax
 
 
-def check_weights(kind: str, weights: ArrayLike | None, n: int) -> FloatArray:
+def check_weights(
+    kind: str, weights: ArrayLike | None, n: int, *, name: str | None = None
+) -> FloatArray:
     """Per-robot weights for ``kind``: speeds (> 0) for "mw", w_i for "power", zeros for
-    "voronoi" (which ignores ``weights``)."""
+    "voronoi" (which ignores ``weights``). ``name`` is the argument named in errors (default
+    "speeds" for "mw", "weights" for "power")."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if kind == "voronoi":
         return np.zeros(n)
-    name = "speeds" if kind == "mw" else "weights"
+    natural = "speeds" if kind == "mw" else "weights"
+    name = natural if name is None else name
     if weights is None:
-        raise ValueError(f"{name} are required for kind {kind!r}")
+        what = name if name == natural else f"{name} ({natural}, shape ({n},))"
+        raise ValueError(f"{what} are required for kind {kind!r}")
     w = np.array(weights, dtype=float)
     if w.ndim == 0:
         w = np.full(n, float(w))
@@ -111,7 +116,8 @@ def check_weights(kind: str, weights: ArrayLike | None, n: int) -> FloatArray:
     if not np.all(np.isfinite(w)):
         raise ValueError(f"{name} must be finite, got {w.tolist()}")
     if kind == "mw" and np.any(w <= 0):
-        raise ValueError(f"speeds must be positive, got {w.tolist()}")
+        what = name if name == "speeds" else f"{name} (speeds)"
+        raise ValueError(f"{what} must be positive for kind 'mw', got {w.tolist()}")
     return w
 
 
