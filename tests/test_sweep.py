@@ -159,6 +159,11 @@ def test_summary_statistics_by_hand() -> None:
     assert table["power"]["win_rate"] == pytest.approx(2 / 3)
     assert winners(rows[2]["times"]) == {"temporal", "power"}
     assert mean_ci([3.0]) == (3.0, None, None)
+    lloyd = [r["times"]["lloyd"] for r in rows]
+    temporal = [r["times"]["temporal"] for r in rows]
+    expected_p = scipy_stats.ttest_rel(lloyd, temporal).pvalue
+    assert table["lloyd"]["p_value"] == pytest.approx(expected_p, rel=1e-12)
+    assert 0.0 < expected_p < 1.0
 
 
 # -- running ----------------------------------------------------------------------------------

@@ -38,6 +38,8 @@ EXIT_OK = 0
 EXIT_FAILURES = 1
 EXIT_INTERRUPTED = 130
 TMP_PREFIX = ".tmp-"
+#: Dask key prefix of the run tasks (`dask.utils.key_split` of every key gives it).
+TASK_PREFIX = "sweep-run"
 
 
 @dataclass
@@ -54,7 +56,10 @@ class SweepReport:
     interrupted : Ctrl-C stopped it; what finished is kept.
     summary : the statistics files written (none when interrupted).
     task_seconds : per run of this start, the wall time of its task where it ran.
+    task_spans : per run of this start, ``(start, end)`` of its task in seconds since the
+        epoch on the machine where it ran (`time.time`), for timelines.
     startup_seconds : time to start (or connect to) the Dask cluster; 0 when serial.
+    summary_seconds : time to write the statistics.
     """
 
     directory: Path
@@ -65,7 +70,9 @@ class SweepReport:
     interrupted: bool = False
     summary: list[Path] = field(default_factory=list)
     task_seconds: dict[str, float] = field(default_factory=dict)
+    task_spans: dict[str, tuple[float, float]] = field(default_factory=dict)
     startup_seconds: float = 0.0
+    summary_seconds: float = 0.0
 
     @property
     def exit_code(self) -> int:
@@ -80,7 +87,8 @@ class SweepReport:
 def run_variant(data: dict[str, Any]) -> dict[str, Any]:
     """One task: validate, plan and run a variant in a temporary directory on this machine.
 
-    Returns ``{"files": {relative path: bytes}, "seconds", "host", "pid"}``; the client writes
+    Returns ``{"files": {relative path: bytes}, "seconds", "span", "host", "pid"}`` (``span``:
+    start and end, `time.time`); the client writes
     the files, so workers need no access to the sweep directory. Raises whatever the run
     raised, or RuntimeError if it did not complete.
     """
@@ -88,7 +96,7 @@ def run_variant(data: dict[str, Any]) -> dict[str, Any]:
     from robotarium_experiments.runner import execute
     from robotarium_experiments.scenario import ScenarioError, validate_data
 
-    start = time.perf_counter()
+    start, started = time.perf_counter(), time.time()
     try:
         plan = build_plan(validate_data(data))
     except ScenarioError as error:
@@ -108,6 +116,7 @@ def run_variant(data: dict[str, Any]) -> dict[str, Any]:
     return {
         "files": files,
         "seconds": time.perf_counter() - start,
+        "span": (started, time.time()),
         "host": socket.gethostname(),
         "pid": os.getpid(),
     }
@@ -215,22 +224,40 @@ class _Log:
             self.stream.flush()
 
 
+#: Dask settings of the local cluster (measured with benchmarks/sweep.py: a task
+#: ran 9 % slower in a default worker than in a plain process, 3 % with these). The worker's
+#: statistical profiler samples the running thread every 10 ms, taking the GIL each time; the
+#: nanny's MALLOC_TRIM_THRESHOLD_ turns off glibc's adaptive mmap threshold, so every large
+#: numpy temporary is mapped and faulted in afresh. The BLAS thread caps stay.
+#: The scheduler sends a worker its next run only when it is free (saturation 1.0, not 1.1
+#: which keeps one queued per worker): with runs of equal length a queued run could leave the
+#: other worker idle for a whole run at the tail.
+LOCAL_WORKER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
+    "distributed.scheduler.worker-saturation": 1.0,
+}
+
+
 def _open_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
         return Client(scheduler, timeout="30s"), None
-    cluster = LocalCluster(
-        n_workers=workers or os.cpu_count() or 1,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address=None,
-        # No dashboard; the scheduler's small HTTP server on a free port, not 8787, so that
-        # several sweeps (or a test beside a sweep) can run at once.
-        scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-        silence_logs=logging.ERROR,
-    )
+    # The nannies copy the configuration when they are created, so restarted workers keep it.
+    with dask.config.set(LOCAL_WORKER_CONFIG):
+        cluster = LocalCluster(
+            n_workers=workers or os.cpu_count() or 1,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            # No dashboard; the scheduler's small HTTP server on a free port, not 8787, so that
+            # several sweeps (or a test beside a sweep) can run at once.
+            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+            silence_logs=logging.ERROR,
+        )
     return Client(cluster), cluster
 
 
@@ -290,6 +317,7 @@ def run_sweep(
             store_run(d, v.id, payload["files"])
             report.ran.append(v.id)
             report.task_seconds[v.id] = float(payload["seconds"])
+            report.task_spans[v.id] = tuple(payload["span"])
             what = f"done in {payload['seconds']:.1f} s on {payload['host']}:{payload['pid']}"
         else:
             record_failure(d, v, error, trace)
@@ -320,7 +348,9 @@ def run_sweep(
         return report
     from robotarium_experiments.sweep.stats import write_summary
 
+    summary_start = time.perf_counter()
     report.summary = write_summary(d, spec, variants)
+    report.summary_seconds = time.perf_counter() - summary_start
     log(
         f"finished: {len(report.ran)} ran, {len(report.skipped)} skipped, "
         f"{len(report.failed)} failed; summary in {d / 'summary.md'}"
@@ -347,9 +377,13 @@ def _run_dask(
     try:
         n = len(client.scheduler_info().get("workers", {}))
         log(f"dask scheduler {client.scheduler.address}, {n} workers")
-        token = uuid.uuid4().hex[:8]  # fresh keys: never a result cached from an earlier start
+        # Fresh keys, never a result cached from an earlier start; one key prefix, so that the
+        # scheduler sees one task group and queues it (it hands out queued root tasks only as
+        # workers free up; a task group per run would be assigned to workers all at once).
+        token = uuid.uuid4().hex[:8]
         for v in pending:
-            futures[client.submit(run_variant, v.data, key=f"{v.id}-{token}")] = v
+            key = f"{TASK_PREFIX}-{v.id}-{token}"
+            futures[client.submit(run_variant, v.data, key=key)] = v
         for future in as_completed(futures):
             v = futures[future]
             if future.status == "finished":

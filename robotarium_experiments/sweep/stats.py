@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy.special import stdtr, stdtrit  # the t distribution without importing scipy.stats
 
 from robotarium_experiments.outputs import atomic_path, atomic_write_text
 from robotarium_experiments.sweep.expand import Variant
@@ -64,14 +65,20 @@ def collect(
 
 def mean_ci(values: Sequence[float]) -> tuple[float, float | None, float | None]:
     """Mean and the t-distribution 95% interval ``(mean, low, high)``; no interval below 2."""
-    from scipy import stats
-
     x = np.asarray(values, dtype=float)
     mean = float(x.mean())
     if x.size < 2:
         return mean, None, None
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    half = float(stdtrit(x.size - 1, 0.5 + CONFIDENCE / 2) * x.std(ddof=1) / math.sqrt(x.size))
     return mean, mean - half, mean + half
+
+
+def paired_p_value(a: Sequence[float], b: Sequence[float]) -> float:
+    """Two-sided p-value of the paired t-test of ``a`` against ``b`` (equal lengths >= 2, the
+    differences not all equal)."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    t = d.mean() / (d.std(ddof=1) / math.sqrt(d.size))
+    return float(2.0 * stdtr(d.size - 1, -abs(t)))
 
 
 def winners(times: Mapping[str, float]) -> set[str]:
@@ -87,8 +94,6 @@ def summarize(
     reference, paired within variants) with ``diff_ci_low``, ``diff_ci_high`` and the paired
     t-test ``p_value``; ``ratio`` (mean of policy / reference); ``wins`` and ``win_rate``
     (fraction of its variants where it is fastest)."""
-    from scipy import stats
-
     names: list[str] = []
     for row in rows:
         names += [n for n in row["times"] if n not in names]
@@ -116,10 +121,8 @@ def summarize(
         if diffs and name != reference:
             entry["diff"], entry["diff_ci_low"], entry["diff_ci_high"] = mean_ci(diffs)
             if len(diffs) >= 2 and np.ptp(diffs) > 0:
-                entry["p_value"] = float(
-                    stats.ttest_rel(
-                        [t[name] for t in paired], [t[reference] for t in paired]
-                    ).pvalue
+                entry["p_value"] = paired_p_value(
+                    [t[name] for t in paired], [t[reference] for t in paired]
                 )
             entry["ratio"] = float(np.mean([t[name] / t[reference] for t in paired]))
         wins = sum(name in winners(t) for t in have)
@@ -272,13 +275,14 @@ def render_runs_csv(rows: Sequence[Mapping[str, Any]], names: Sequence[str]) -> 
 
 def plot_summary(path: str | Path, summary: Sequence[Mapping[str, Any]], reference: str) -> None:
     """summary.png: mean times with 95% intervals, and the paired differences to ``reference``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    # A bare Figure on an Agg canvas: no pyplot (its import is most of this function's time).
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     names = [s["policy"] for s in summary]
-    fig, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6), constrained_layout=True)
+    fig = Figure(figsize=(9, 3.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    left, right = fig.subplots(1, 2)
     x = np.arange(len(names))
 
     def err(s: Mapping[str, Any], key: str, low: str, high: str) -> list[float]:
@@ -315,7 +319,6 @@ def plot_summary(path: str | Path, summary: Sequence[Mapping[str, Any]], referen
     right.set_title("policy - reference, 95% CI")
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
-    plt.close(fig)
 
 
 def write_summary(
