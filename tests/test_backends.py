@@ -391,3 +391,24 @@ def test_pybullet_gui_falls_back_without_display(monkeypatch: pytest.MonkeyPatch
 def test_pybullet_rejects_bad_options(option: str, value: float) -> None:
     with pytest.raises(ValueError, match=option):
         PyBulletBackend(two_robots(0.5), **{option: value})
+
+
+def test_pybullet_backend_prints_no_banner_and_keeps_stderr() -> None:
+    # PyBullet's C module prints "pybullet build time: ..." on descriptor 2 when imported;
+    # through the backend it must not, while the process's own stderr still works afterwards.
+    code = textwrap.dedent(
+        """
+        import sys
+        from robotarium_sim.backends.pybullet_backend import PyBulletBackend
+        import pybullet
+        backend = PyBulletBackend([[0.0], [0.0], [0.0]])
+        backend.close()
+        print("stdout ok")
+        print("stderr ok", file=sys.stderr)
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True
+    )
+    assert done.stdout == "stdout ok\n"
+    assert done.stderr == "stderr ok\n"

@@ -20,7 +20,6 @@ import sys
 import warnings
 
 import numpy as np
-import pybullet
 
 from robotarium_sim.backends.kinematic import (
     check_initial_poses,
@@ -28,6 +27,7 @@ from robotarium_sim.backends.kinematic import (
     discs_overlapping,
     wrap_angle,
 )
+from robotarium_sim.backends.pybullet_import import pybullet
 from robotarium_sim.constants import ROBOT_DIAMETER, TIME_STEP, WHEEL_RADIUS
 from robotarium_sim.model import gritsbot_urdf
 
