@@ -79,8 +79,10 @@ def _build_parser() -> argparse.ArgumentParser:
         description="Expand a sweep file into scenario variants and run each as one Dask task "
         "(a local cluster by default), writing each finished run into DIR/runs/ as it arrives; "
         "started again, it runs only what is not done. Then summary.md, summary.csv and "
-        "summary.png. Exit codes: 0 done, 1 some variants failed (see DIR/failures/), 2 bad "
-        "sweep file or arguments, 130 interrupted (finished runs are kept).",
+        "summary.png. Exit codes: 0 done, 1 some variants failed (see DIR/failures/) or the "
+        "scheduler was lost part way, 2 bad sweep file or arguments (a --scheduler that does "
+        "not answer, an --out holding another sweep; nothing is written), 130 interrupted "
+        "(finished runs are kept).",
     )
     sweep.add_argument("sweep", help="the sweep YAML file, e.g. scenarios/sweep_paper.yaml")
     sweep.add_argument(
@@ -208,6 +210,11 @@ def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from robotarium_experiments.sweep import SweepError, expand, load_sweep, run_sweep
+    from robotarium_experiments.sweep.execute import (
+        SchedulerError,
+        SchedulerLost,
+        SweepDirectoryError,
+    )
 
     given = [args.scheduler is not None, args.workers is not None, args.serial]
     if sum(given) > 1:
@@ -239,8 +246,18 @@ def _sweep(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:  # landed outside the task loop (start-up or shutdown)
         print(f"robotarium-sim: interrupted; finished runs are in {out}", file=sys.stderr)
         return 130
+    except SweepDirectoryError as error:
+        print(
+            f"robotarium-sim: --out {error.directory} {error.reason}; choose another --out or "
+            "remove it",
+            file=sys.stderr,
+        )
+        return 2
+    except SchedulerError as error:
+        which = "--scheduler" if args.scheduler is not None else "the local Dask scheduler"
+        print(f"robotarium-sim: {which} {error.address}: {error.reason}", file=sys.stderr)
+        return 1 if isinstance(error, SchedulerLost) else 2
     except OSError as error:
-        # An unreachable scheduler surfaces as OSError (TimeoutError) from the client.
         print(f"robotarium-sim: sweep failed: {type(error).__name__}: {error}", file=sys.stderr)
         return 2
     if report.interrupted:

@@ -4,123 +4,23 @@ and a sweep interrupted by SIGINT, started again, with every run exactly once.""
 
 from __future__ import annotations
 
-import json
-import os
 import signal
 import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
+from sweep_helpers import BIN, SWEEP, dask_cluster, stop, times, wait_for
 
 from robotarium_experiments.cli import main
-from robotarium_experiments.sweep.stats import policy_times
-
-REPO = Path(__file__).resolve().parents[1]
-BIN = Path(sys.executable).parent
-SWEEP = f"""\
-base: {REPO / "scenarios" / "paper.yaml"}
-fixed:
-  backend.kind: ideal
-  partition.resolution: [50, 80]
-  targets.counts: [400]
-  targets.sets_of_100: 0
-  stop.max_steps: 60
-seeds: 3
-vary:
-  robots.count: [4, 5]
-"""
-
-
-def times(directory: Path) -> dict[str, dict[str, float]]:
-    return {
-        run.name: policy_times(json.loads((run / "results.json").read_text()))
-        for run in sorted((directory / "runs").iterdir())
-    }
-
-
-def _wait_for(predicate, timeout: float, what: str) -> None:
-    deadline = time.monotonic() + timeout
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.2)
-
-
-def _stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.terminate()
-        try:
-            process.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
 
 
 def test_real_scheduler_and_worker_equal_local_run(tmp_path: Path) -> None:
-    from distributed import Client
-
     sweep = tmp_path / "s.yaml"
     sweep.write_text(SWEEP)
-    scheduler_file = tmp_path / "scheduler.json"
-    env = dict(os.environ)
-    logs = [open(tmp_path / f"{name}.log", "w") for name in ("scheduler", "worker")]
-    processes: list[subprocess.Popen] = []
-    try:
-        processes.append(
-            subprocess.Popen(
-                [
-                    str(BIN / "dask"),
-                    "scheduler",
-                    "--host",
-                    "127.0.0.1",
-                    "--port",
-                    "0",
-                    "--no-dashboard",
-                    "--scheduler-file",
-                    str(scheduler_file),
-                ],
-                stdout=logs[0],
-                stderr=subprocess.STDOUT,
-                env=env,
-                cwd=tmp_path,
-            )
-        )
-        _wait_for(scheduler_file.exists, 60, "the scheduler file")
-        _wait_for(lambda: scheduler_file.read_text().strip().endswith("}"), 10, "its content")
-        address = json.loads(scheduler_file.read_text())["address"]
-        assert address.startswith("tcp://127.0.0.1:")
-        processes.append(
-            subprocess.Popen(
-                [
-                    str(BIN / "dask"),
-                    "worker",
-                    "--scheduler-file",
-                    str(scheduler_file),
-                    "--host",
-                    "127.0.0.1",
-                    "--nthreads",
-                    "1",
-                    "--nworkers",
-                    "1",
-                    "--no-dashboard",
-                ],
-                stdout=logs[1],
-                stderr=subprocess.STDOUT,
-                env=env,
-                cwd=tmp_path,
-            )
-        )
-        with Client(address, timeout="30s") as client:
-            client.wait_for_workers(1, timeout=60)
-        remote = tmp_path / "remote"
-        assert main(["sweep", str(sweep), "--scheduler", address, "--out", str(remote), "-q"]) == 0
-    finally:
-        for process in reversed(processes):
-            _stop(process)
-        for log in logs:
-            log.close()
+    remote = tmp_path / "remote"
+    with dask_cluster(tmp_path) as cluster:
+        command = ["sweep", str(sweep), "--scheduler", cluster.address]
+        assert main([*command, "--out", str(remote), "-q"]) == 0
     local = tmp_path / "local"
     assert main(["sweep", str(sweep), "--workers", "2", "--out", str(local), "-q"]) == 0
     got, want = times(remote), times(local)
@@ -148,7 +48,7 @@ def test_sigint_part_way_then_resume_runs_each_variant_once(tmp_path: Path) -> N
     first = subprocess.Popen(command, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     try:
         runs = out / "runs"
-        _wait_for(
+        wait_for(
             lambda: runs.is_dir() and sum(not p.name.startswith(".") for p in runs.iterdir()) >= 2,
             120,
             "two finished runs",
@@ -156,7 +56,7 @@ def test_sigint_part_way_then_resume_runs_each_variant_once(tmp_path: Path) -> N
         first.send_signal(signal.SIGINT)
         _, err = first.communicate(timeout=60)
     finally:
-        _stop(first)
+        stop(first)
     assert first.returncode == 130, err
     done_first = {p.name for p in runs.iterdir()}
     assert 2 <= len(done_first) < 10, err

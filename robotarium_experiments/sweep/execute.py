@@ -12,10 +12,26 @@ Layout of a sweep directory::
 A run is written into ``runs/.tmp-<id>-<pid>/`` and renamed into place when every file is on
 disk, so a crash leaves either the whole run or a temporary directory that the next start
 removes. Failed variants are tried again when the sweep is started again.
+
+What survives what:
+
+- A directory that holds another sweep (variants that are not this sweep's) is refused before
+  anything is written (`check_directory`); the same sweep, or one that only adds variants,
+  resumes. The Dask scheduler is connected to (or the local cluster started) before the
+  directory is created, so a wrong ``scheduler`` leaves nothing behind.
+- A worker that dies (killed, out of memory, a crash in native code) loses its tasks; the
+  scheduler runs them again on another worker or on the one its nanny restarts. A task that
+  was on ``distributed.scheduler.allowed-failures`` + 1 (default 4) dying workers ends as
+  KilledWorker. The scheduler counts every task assigned to the dying worker, the ones
+  waiting behind the culprit too, so the KilledWorker tasks are run again at the end, one at a
+  time with nothing beside them; one that still kills its workers is recorded as failed.
+- A killed client leaves complete runs and perhaps temporary files; the next start removes
+  those and runs the rest.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import shutil
@@ -26,11 +42,12 @@ import time
 import traceback
 import uuid
 from collections.abc import Callable, Sequence
+from concurrent.futures import CancelledError
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from robotarium_experiments.outputs import atomic_write_json, atomic_write_text
+from robotarium_experiments.outputs import atomic_write_json, atomic_write_text, to_jsonable
 from robotarium_experiments.sweep.expand import Variant
 from robotarium_experiments.sweep.schema import SweepSpec
 
@@ -40,6 +57,73 @@ EXIT_INTERRUPTED = 130
 TMP_PREFIX = ".tmp-"
 #: Dask key prefix of the run tasks (`dask.utils.key_split` of every key gives it).
 TASK_PREFIX = "sweep-run"
+#: Seconds to wait for a given Dask scheduler to answer before giving up.
+SCHEDULER_TIMEOUT = 5.0
+#: What a sweep directory holds (besides the temporary files of interrupted writes).
+SWEEP_ENTRIES = frozenset(
+    {"sweep.yaml", "variants.json", "runs", "failures"}
+    | {"summary.md", "summary.csv", "summary.png", "runs.csv"}
+)
+
+
+class SweepDirectoryError(ValueError):
+    """A sweep directory that holds something other than (a start of) this sweep.
+
+    Attributes
+    ----------
+    directory : the directory.
+    reason : what it holds, e.g. ``holds runs of another sweep (...)``.
+    """
+
+    def __init__(self, directory: Path, reason: str) -> None:
+        self.directory = directory
+        self.reason = reason
+        super().__init__(f"{directory} {reason}; choose another directory or remove it")
+
+
+class SchedulerError(ConnectionError):
+    """The Dask scheduler given could not be reached.
+
+    Attributes
+    ----------
+    address : the scheduler address as given.
+    reason : what went wrong, one line.
+    """
+
+    def __init__(self, address: str, reason: str) -> None:
+        self.address = address
+        self.reason = reason
+        super().__init__(f"scheduler {address}: {reason}")
+
+
+class SchedulerLost(SchedulerError):
+    """The connection to the Dask scheduler was lost part way through a sweep (its pending
+    tasks were cancelled); the runs that finished are kept."""
+
+
+class RunFailed(RuntimeError):
+    """A run's exception as text: ``error`` (``"Type: message"``) and ``trace`` (the formatted
+    traceback).
+
+    A task raises this instead of the original exception because distributed cannot deliver
+    an error whose exception or traceback fails to pickle (a RecursionError's deep traceback
+    does): it sends ``Exception(repr(error))`` instead, or, when the traceback fails, its
+    client never completes the future (distributed 2026.11), and the sweep would wait forever.
+    """
+
+    def __init__(self, error: str, trace: str) -> None:
+        super().__init__(error, trace)
+
+    @property
+    def error(self) -> str:
+        return str(self.args[0])
+
+    @property
+    def trace(self) -> str:
+        return str(self.args[1])
+
+    def __str__(self) -> str:
+        return self.error
 
 
 @dataclass
@@ -89,9 +173,23 @@ def run_variant(data: dict[str, Any]) -> dict[str, Any]:
 
     Returns ``{"files": {relative path: bytes}, "seconds", "span", "host", "pid"}`` (``span``:
     start and end, `time.time`); the client writes
-    the files, so workers need no access to the sweep directory. Raises whatever the run
-    raised, or RuntimeError if it did not complete.
+    the files, so workers need no access to the sweep directory.
+
+    Raises
+    ------
+    RunFailed
+        With the text of whatever the run raised (a RuntimeError if it did not complete).
     """
+    try:
+        return _run_variant(data)
+    except Exception as exc:
+        failure = RunFailed(f"{type(exc).__name__}: {exc}", traceback.format_exc())
+    # Raised outside the except clause, so without the original as its context: distributed
+    # pickles an error's context chain, tracebacks and all.
+    raise failure
+
+
+def _run_variant(data: dict[str, Any]) -> dict[str, Any]:
     from robotarium_experiments.plan import build_plan
     from robotarium_experiments.runner import execute
     from robotarium_experiments.scenario import ScenarioError, validate_data
@@ -100,8 +198,7 @@ def run_variant(data: dict[str, Any]) -> dict[str, Any]:
     try:
         plan = build_plan(validate_data(data))
     except ScenarioError as error:
-        # ScenarioError does not survive pickling back from a worker (its args are its
-        # joined message, not the list of problems); a ValueError with the message does.
+        # The problems on one line ("invalid scenario: a; b"), not ScenarioError's lines.
         raise ValueError("invalid scenario: " + "; ".join(error.problems)) from None
     with tempfile.TemporaryDirectory(prefix="robotarium-sweep-") as tmp:
         report = execute(plan, tmp)
@@ -190,24 +287,132 @@ def record_failure(directory: str | Path, variant: Variant, error: str, trace: s
     )
 
 
+def _interrupted_write(name: str) -> bool:
+    """A temporary file of `outputs.atomic_path` (``.<stem>.tmp-<pid>-<hex><suffix>``)."""
+    return name.startswith(".") and ".tmp-" in name
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as it reads back from JSON, for comparing with variants.json."""
+    return json.loads(json.dumps(to_jsonable(value)))
+
+
+def check_directory(
+    directory: str | Path, variants: Sequence[Variant], sweep_text: str | None = None
+) -> list[str]:
+    """Check, writing nothing, that ``directory`` is missing, empty, or holds this sweep.
+
+    It holds this sweep when every variant its variants.json lists, and every run under
+    runs/, is one of ``variants`` with the same overrides; ``variants`` may add more (more
+    seeds, say). sweep.yaml may differ (a comment, or an added seed).
+
+    Returns
+    -------
+    notes : for the progress log, e.g. that sweep.yaml changed but every run stays valid.
+
+    Raises
+    ------
+    SweepDirectoryError
+        The directory holds another sweep, files that are not a sweep's, or an unreadable
+        variants.json; or it is not a directory.
+    """
+    d = Path(directory)
+    if not d.exists():
+        return []
+    if not d.is_dir():
+        raise SweepDirectoryError(d, "exists and is not a directory")
+    entries = sorted(p.name for p in d.iterdir() if not _interrupted_write(p.name))
+    if not entries:
+        return []
+    ours = {v.id: _plain(v.overrides) for v in variants}
+    listed: dict[str, Any] = {}
+    if (d / "variants.json").is_file():
+        try:
+            saved = json.loads((d / "variants.json").read_text(encoding="utf-8"))
+            listed = {str(entry["id"]): entry.get("overrides", {}) for entry in saved}
+        except (OSError, ValueError, TypeError, KeyError, AttributeError) as error:
+            raise SweepDirectoryError(
+                d, f"holds a variants.json that cannot be read ({type(error).__name__}: {error})"
+            ) from None
+    else:
+        strangers = [name for name in entries if name not in SWEEP_ENTRIES]
+        if strangers:
+            more = f" and {len(strangers) - 1} more" if len(strangers) > 1 else ""
+            raise SweepDirectoryError(
+                d, f"is not empty and holds no sweep (no variants.json; {strangers[0]!r}{more})"
+            )
+    done = done_ids(d)
+    foreign = [i for i in listed if i not in ours]
+    changed = [i for i in listed if i in ours and _plain(listed[i]) != ours[i]]
+    stray = sorted(done - ours.keys() - set(foreign))
+    yaml_path = d / "sweep.yaml"
+    yaml_differs = (
+        sweep_text is not None
+        and yaml_path.is_file()
+        and yaml_path.read_text(encoding="utf-8") != sweep_text
+    )
+    if foreign or changed or stray:
+        parts = ["sweep.yaml differs"] if yaml_differs else []
+        if foreign:
+            n_done = sum(i in done for i in foreign)
+            parts.append(
+                f"{len(foreign)} of its {len(listed)} variants are not in this sweep "
+                f"({n_done} of them done), e.g. {foreign[0]}"
+            )
+        if changed:
+            i = changed[0]
+            parts.append(
+                f"{len(changed)} variants have other overrides, e.g. {i}: {listed[i]} there, "
+                f"{ours[i]} here"
+            )
+        if stray:
+            parts.append(
+                f"runs/ holds {len(stray)} runs of variants that are not in this sweep, "
+                f"e.g. {stray[0]}"
+            )
+        theirs = done & {*foreign, *changed, *stray}
+        what = "runs of another sweep" if theirs else "another sweep"
+        raise SweepDirectoryError(d, f"holds {what} ({'; '.join(parts)})")
+    notes = []
+    if yaml_differs:
+        notes.append(
+            "sweep.yaml differs from the one saved there, but every variant it lists is one "
+            "of this sweep: its runs are kept"
+        )
+    added = len(ours.keys() - listed.keys())
+    if listed and added:
+        notes.append(f"{added} variants are new since the last start")
+    return notes
+
+
 def prepare_directory(
     directory: str | Path, variants: Sequence[Variant], sweep_text: str | None = None
-) -> Path:
-    """Create the sweep directory (or reopen it), drop leftover temporary runs, and write
-    sweep.yaml and variants.json."""
+) -> list[Path]:
+    """Create the sweep directory (or reopen it), remove what interrupted writes left
+    (temporary runs and files), and write sweep.yaml and variants.json.
+
+    Returns the paths removed.
+    """
     d = Path(directory)
     runs_dir(d).mkdir(parents=True, exist_ok=True)
     failures_dir(d).mkdir(parents=True, exist_ok=True)
+    removed = []
     for p in runs_dir(d).iterdir():
         if p.name.startswith(TMP_PREFIX):
             shutil.rmtree(p, ignore_errors=True)
+            removed.append(p)
+    for folder in (d, failures_dir(d)):
+        for p in folder.iterdir():
+            if _interrupted_write(p.name) and p.is_file():
+                p.unlink(missing_ok=True)
+                removed.append(p)
     if sweep_text is not None:
         atomic_write_text(d / "sweep.yaml", sweep_text)
     atomic_write_json(
         d / "variants.json",
         [{"id": v.id, "overrides": v.overrides, "error": v.error} for v in variants],
     )
-    return d
+    return removed
 
 
 # -- running ----------------------------------------------------------------------------------
@@ -239,16 +444,36 @@ LOCAL_WORKER_CONFIG = {
 }
 
 
-def _open_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
+def _open_client(scheduler: str | None, workers: int | None, timeout: float) -> tuple[Any, Any]:
+    """A client of the scheduler at ``scheduler``, or of a new LocalCluster of ``workers``
+    processes (with all of them up); ``(client, cluster or None)``.
+
+    Raises SchedulerError if ``scheduler`` does not answer within ``timeout`` seconds or is
+    not an address.
+    """
     import dask
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
-        return Client(scheduler, timeout="30s"), None
+        reason = None
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except OSError as error:  # refused, unreachable, no answer: all end as a timeout
+            reason = f"no Dask scheduler answered within {timeout:g} s"
+            if "Timed out trying to connect" not in str(error):
+                reason += f" ({type(error).__name__}: {_first_line(error)})"
+        except (ValueError, TypeError) as error:  # not an address: scheme, port
+            reason = f"not a scheduler address ({_first_line(error)})"
+        if reason is not None:
+            # Raised outside the except clause, so that the failed Client is not kept alive
+            # by the exception's context.
+            raise SchedulerError(scheduler, reason)
+        return client, None
+    n = workers or os.cpu_count() or 1
     # The nannies copy the configuration when they are created, so restarted workers keep it.
     with dask.config.set(LOCAL_WORKER_CONFIG):
         cluster = LocalCluster(
-            n_workers=workers or os.cpu_count() or 1,
+            n_workers=n,
             threads_per_worker=1,
             processes=True,
             host="127.0.0.1",
@@ -258,7 +483,18 @@ def _open_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
             scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
             silence_logs=logging.ERROR,
         )
-    return Client(cluster), cluster
+    try:
+        client = Client(cluster)
+        client.wait_for_workers(n, timeout=120)
+    except BaseException:
+        cluster.close()
+        raise
+    return client, cluster
+
+
+def _first_line(error: BaseException) -> str:
+    text = str(error).strip()
+    return text.splitlines()[0] if text else type(error).__name__
 
 
 def run_sweep(
@@ -273,6 +509,7 @@ def run_sweep(
     quiet: bool = False,
     stream: TextIO | None = None,
     on_result: Callable[[str, bool], None] | None = None,
+    connect_timeout: float = SCHEDULER_TIMEOUT,
 ) -> SweepReport:
     """Run every variant not yet done into ``directory`` and write the statistics.
 
@@ -286,13 +523,64 @@ def run_sweep(
     sweep_text : the sweep file's text, saved as sweep.yaml.
     quiet, stream : progress lines go to ``stream`` (stderr) unless ``quiet``.
     on_result : called with ``(variant id, succeeded)`` after each result is written.
+    connect_timeout : seconds to wait for ``scheduler`` to answer.
 
     Ctrl-C cancels the pending tasks and returns with ``interrupted`` set; finished runs stay.
+
+    Raises
+    ------
+    SweepDirectoryError
+        ``directory`` holds another sweep (`check_directory`); nothing was written.
+    SchedulerError
+        ``scheduler`` did not answer; nothing was written. `SchedulerLost` if the connection
+        was lost part way: the runs that finished are kept.
     """
-    d = prepare_directory(directory, variants, sweep_text)
+    d = Path(directory)
+    notes = check_directory(d, variants, sweep_text)
     log = _Log(stream, quiet)
     report = SweepReport(directory=d, total=len(variants))
     done = done_ids(d)
+    client = cluster = None
+    if not serial and any(v.id not in done and v.error is None for v in variants):
+        opened = time.perf_counter()
+        client, cluster = _open_client(scheduler, workers, connect_timeout)
+        report.startup_seconds = time.perf_counter() - opened
+    try:
+        removed = prepare_directory(d, variants, sweep_text)
+        for note in notes:
+            log(note)
+        if removed:
+            log(f"removed {len(removed)} unfinished files left by an earlier start")
+        if not _run_pending(variants, d, done, client, log, report, on_result, serial):
+            return report
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    from robotarium_experiments.sweep.stats import write_summary
+
+    summary_start = time.perf_counter()
+    report.summary = write_summary(d, spec, variants)
+    report.summary_seconds = time.perf_counter() - summary_start
+    log(
+        f"finished: {len(report.ran)} ran, {len(report.skipped)} skipped, "
+        f"{len(report.failed)} failed; summary in {d / 'summary.md'}"
+    )
+    return report
+
+
+def _run_pending(
+    variants: Sequence[Variant],
+    d: Path,
+    done: set[str],
+    client: Any,
+    log: Callable[[str], None],
+    report: SweepReport,
+    on_result: Callable[[str, bool], None] | None,
+    serial: bool,
+) -> bool:
+    """Run the variants not in ``done``, recording into ``report``; False if interrupted."""
     pending: list[Variant] = []
     for v in variants:
         if v.id in done:
@@ -333,71 +621,90 @@ def run_sweep(
             for v in pending:
                 try:
                     payload = run_variant(v.data)
-                except Exception as exc:
-                    arrived(v, None, f"{type(exc).__name__}: {exc}", traceback.format_exc())
+                except RunFailed as exc:
+                    arrived(v, None, exc.error, exc.trace)
                 else:
                     arrived(v, payload, "", "")
         elif pending:
-            _run_dask(pending, scheduler, workers, arrived, log, report)
+            _run_dask(client, pending, arrived, log)
     except KeyboardInterrupt:
         report.interrupted = True
         log(
             f"interrupted: {len(report.ran)} runs finished in this start are kept; start the "
             "sweep again to run the rest"
         )
-        return report
-    from robotarium_experiments.sweep.stats import write_summary
-
-    summary_start = time.perf_counter()
-    report.summary = write_summary(d, spec, variants)
-    report.summary_seconds = time.perf_counter() - summary_start
-    log(
-        f"finished: {len(report.ran)} ran, {len(report.skipped)} skipped, "
-        f"{len(report.failed)} failed; summary in {d / 'summary.md'}"
-    )
-    return report
+        return False
+    return True
 
 
 def _run_dask(
+    client: Any,
     pending: Sequence[Variant],
-    scheduler: str | None,
-    workers: int | None,
     arrived: Callable[[Variant, dict[str, Any] | None, str, str], None],
     log: Callable[[str], None],
-    report: SweepReport,
 ) -> None:
-    from distributed import as_completed
+    from distributed import KilledWorker, as_completed
 
-    opened = time.perf_counter()
-    client, cluster = _open_client(scheduler, workers)
-    if scheduler is None:
-        client.wait_for_workers(workers or os.cpu_count() or 1, timeout=120)
-    report.startup_seconds = time.perf_counter() - opened
+    n = len(client.scheduler_info().get("workers", {}))
+    address = client.scheduler.address
+    log(f"dask scheduler {address}, {n} workers")
+    # Fresh keys, never a result cached from an earlier start; one key prefix, so that the
+    # scheduler sees one task group and queues it (it hands out queued root tasks only as
+    # workers free up; a task group per run would be assigned to workers all at once).
+    token = uuid.uuid4().hex[:8]
     futures: dict[Any, Variant] = {}
-    try:
-        n = len(client.scheduler_info().get("workers", {}))
-        log(f"dask scheduler {client.scheduler.address}, {n} workers")
-        # Fresh keys, never a result cached from an earlier start; one key prefix, so that the
-        # scheduler sees one task group and queues it (it hands out queued root tasks only as
-        # workers free up; a task group per run would be assigned to workers all at once).
-        token = uuid.uuid4().hex[:8]
-        for v in pending:
-            key = f"{TASK_PREFIX}-{v.id}-{token}"
-            futures[client.submit(run_variant, v.data, key=key)] = v
-        for future in as_completed(futures):
-            v = futures[future]
-            if future.status == "finished":
-                arrived(v, future.result(), "", "")
-            else:
-                exc = future.exception()
-                tb = future.traceback()
-                trace = "".join(traceback.format_tb(tb)) if tb is not None else ""
+
+    def submit(v: Variant, suffix: str = "") -> Any:
+        future = client.submit(run_variant, v.data, key=f"{TASK_PREFIX}-{v.id}-{token}{suffix}")
+        futures[future] = v
+        return future
+
+    def collect(submitted: list[Any], last_try: bool) -> list[Variant]:
+        """Record each result as it arrives; return the variants that ended KilledWorker
+        (unless ``last_try``: then those are recorded as failed too)."""
+        killed: list[Variant] = []
+        for future in as_completed(submitted):
+            v = futures.pop(future)
+            try:
+                # result(), not the status: a result can be lost with its worker before it is
+                # fetched (status "lost"); result() then waits for it to be computed again.
+                payload = future.result()
+            except CancelledError:  # the client lost the scheduler, which forgot the tasks
+                raise SchedulerLost(
+                    address,
+                    f"the connection to the scheduler was lost part way ({v.id} was "
+                    "cancelled); the runs that finished are kept, start the sweep again to "
+                    "run the rest",
+                ) from None
+            except KilledWorker as exc:
+                if not last_try:
+                    killed.append(v)
+                    log(
+                        f"{v.id}: {exc.allowed_failures + 1} workers died while it was on them "
+                        "(running, or waiting behind a run that killed them); it runs again "
+                        "alone at the end"
+                    )
+                else:
+                    note = (
+                        "It was run again with no other run of this sweep beside it, and its "
+                        "workers died again: it is what kills them."
+                    )
+                    arrived(v, None, f"KilledWorker: {exc} {note}", "")
+            except RunFailed as exc:
+                arrived(v, None, exc.error, exc.trace)
+            except Exception as exc:
+                trace = "".join(traceback.format_tb(exc.__traceback__))
                 arrived(v, None, f"{type(exc).__name__}: {exc}", trace)
+            else:
+                arrived(v, payload, "", "")
             future.release()
+        return killed
+
+    try:
+        killed = collect([submit(v) for v in pending], last_try=False)
+        # One at a time, so that no other run waits on a worker that this one may kill.
+        for v in killed:
+            collect([submit(v, "-alone")], last_try=True)
     except KeyboardInterrupt:
         client.cancel(list(futures))
         raise
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
