@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -320,6 +320,7 @@ def run_response(
     max_time: float = 600.0,
     rate: float | None = None,
     rng: np.random.Generator | int | None = None,
+    on_event: Callable[[int, int], None] | None = None,
 ) -> ResponseResult:
     """Serve ``events`` from the stations ``poses`` on the emulated Robotarium.
 
@@ -345,6 +346,8 @@ def run_response(
     max_time : stop after this much simulated time, s; ``completed`` is then False.
     rate, rng : instead of ``arrival_times``, a Poisson stream of ``rate`` events per second
         drawn by `poisson_arrivals` from ``rng`` (required with ``rate``).
+    on_event : called as ``on_event(served, M)`` each time an event is captured or abandoned
+        (for progress); it does not change the run.
 
     The run is deterministic: same inputs, bit-identical result.
     """
@@ -446,6 +449,10 @@ def run_response(
                     abandoned[j] = True
                     state[i], task[i] = RETURN, -1
                     served += 1
+                else:
+                    continue
+                if on_event is not None:
+                    on_event(served, m)
             for i in np.flatnonzero((state == DWELL) & (dwell_end <= t + 1e-12)):
                 state[i], task[i] = RETURN, -1
             dist_station = np.hypot(x[0] - station_xy[0], x[1] - station_xy[1])

@@ -205,6 +205,145 @@ def table2_rows(results: Mapping[str, Any], rule: str = "owner") -> list[dict[st
     return rows
 
 
+#: Columns of response.csv (the rows of `response_rows`).
+RESPONSE_COLUMNS: tuple[str, ...] = (
+    "policy",
+    "mode",
+    "events",
+    "predicted_mean",
+    "predicted_from_station_mean",
+    "measured_mean",
+    "ratio_median",
+    "measured_p95",
+    "waiting_mean",
+    "total_mean",
+    "captured",
+    "abandoned",
+    "served_by_non_owner",
+    "collisions",
+)
+
+
+def _stat(entry: Mapping[str, Any], quantity: str, statistic: str) -> float | None:
+    value = entry.get(quantity)
+    return None if not isinstance(value, Mapping) else value.get(statistic)
+
+
+def response_rows(results: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The response table: one row per policy (table order, then any other) and mode (the
+    order of ``response.modes``), from the ``policies.<name>.response`` entries."""
+    settings = results.get("response")
+    if not isinstance(settings, Mapping):
+        return []
+    policies = results.get("policies", {})
+    names = [n for n in TABLE_POLICIES if n in policies]
+    names += [n for n in policies if n not in TABLE_POLICIES]
+    rows = []
+    for name in names:
+        runs = policies[name].get("response") or {}
+        for mode in settings.get("modes", []):
+            entry = runs.get(mode)
+            if entry is None:
+                continue
+            row = {
+                "policy": name,
+                "mode": mode,
+                "events": entry["events"],
+                "predicted_mean": _stat(entry, "predicted", "mean"),
+                "predicted_from_station_mean": _stat(entry, "predicted_from_station", "mean"),
+                "measured_mean": _stat(entry, "measured", "mean"),
+                "ratio_median": _stat(entry, "ratio", "median"),
+                "measured_p95": _stat(entry, "measured", "p95"),
+                "waiting_mean": _stat(entry, "waiting", "mean"),
+                "total_mean": _stat(entry, "total", "mean"),
+                "captured": entry["captured"],
+                "abandoned": entry["abandoned"],
+                "served_by_non_owner": entry["served_by_non_owner"],
+                "collisions": entry["safety"]["collisions"],
+            }
+            assert tuple(row) == RESPONSE_COLUMNS
+            rows.append(row)
+    return rows
+
+
+def _response_markdown(results: Mapping[str, Any]) -> list[str]:
+    rows = response_rows(results)
+    settings = results.get("response")
+    if not rows or not isinstance(settings, Mapping):
+        return []
+    out = [
+        "## Response (measured on the testbed)",
+        "",
+        f"From each final formation, events drawn from the density (at least "
+        f"{settings['wall_margin']:g} m from the walls; the same events for every controller) "
+        f"are served on the `{settings['backend']}` testbed by the `{settings['rule']}` rule: "
+        "the responder turns, drives at its v_i through the unicycle barrier certificate, "
+        f"dwells {settings['dwell']:g} s and returns. *Predicted* is ||q - p|| / v from the "
+        "responder's position at dispatch (in single-event mode its station: the paper's "
+        f"metric); *measured* is until its centre is within {settings['capture_radius']:g} m; "
+        "*waiting* is arrival to dispatch (a stream's events wait when every robot is busy); "
+        "*total* = waiting + measured. Seconds.",
+        "",
+    ]
+    out += _markdown(
+        [
+            "Controller",
+            "Mode",
+            "Predicted mean",
+            "Measured mean",
+            "Measured / predicted, median",
+            "Measured p95",
+            "Waiting mean",
+            "Total mean",
+            "Captured / abandoned",
+            "Served by non-owner",
+        ],
+        [
+            [
+                _TITLES.get(r["policy"], r["policy"]),
+                r["mode"],
+                _cell(r["predicted_mean"]),
+                _cell(r["measured_mean"]),
+                _cell(r["ratio_median"], 3),
+                _cell(r["measured_p95"]),
+                _cell(r["waiting_mean"]),
+                _cell(r["total_mean"]),
+                f"{r['captured']} / {r['abandoned']} of {r['events']}",
+                str(r["served_by_non_owner"]),
+            ]
+            for r in rows
+        ],
+    )
+    paired = settings.get("paired") or {}
+    ratio_rows = []
+    for mode in settings.get("modes", []):
+        pair = paired.get(mode)
+        if not isinstance(pair, Mapping) or "temporal" not in pair.get("policies", []):
+            continue
+        for quantity in ("predicted_mean", "measured_mean", "total_mean"):
+            if mode == "single" and quantity == "total_mean":
+                continue  # no waiting in single-event mode: total is measured
+            means = pair[quantity]
+            ratio_rows.append(
+                [f"{mode} ({pair['events']} of {pair['of']})", quantity.removesuffix("_mean")]
+                + [_cell(_ratio(means.get(n), means["temporal"]), 3) for n in ("lloyd", "power")]
+            )
+    if ratio_rows:
+        out += [
+            "",
+            "### Ratios to temporal, paired",
+            "",
+            "Means over the events that every controller captured (an abandoned event is left "
+            "out for all), so each ratio compares the same events.",
+            "",
+        ]
+        out += _markdown(
+            ["Mode (events)", "Quantity", "Lloyd / temporal", "Power / temporal"], ratio_rows
+        )
+    out.append("")
+    return out
+
+
 def _cell(value: Any, digits: int = 4) -> str:
     if value is None:
         return ""
@@ -235,7 +374,8 @@ def _markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]
 
 def render_tables(results: Mapping[str, Any]) -> str:
     """tables.md: Tables I and II analogues (owner rule, beside the paper), the ratios to
-    temporal, and the same tables by the fastest-responder rule."""
+    temporal, the response table (when the run has response runs), and the same Tables I and
+    II by the fastest-responder rule."""
     name = results.get("scenario", "scenario")
     out = [
         f"# Tables for run `{name}`",
@@ -299,6 +439,7 @@ def render_tables(results: Mapping[str, Any]) -> str:
             ],
         )
         out.append("")
+    out += _response_markdown(results)
     f1 = table1_rows(results, "fastest")
     f2 = table2_rows(results, "fastest")
     if f1 or f2:
@@ -319,10 +460,16 @@ def render_tables(results: Mapping[str, Any]) -> str:
 
 
 def write_tables(directory: str | Path, results: Mapping[str, Any]) -> list[Path]:
-    """Write tables.md, table1.csv and table2.csv into ``directory``; returns their paths."""
+    """Write tables.md, table1.csv and table2.csv into ``directory``, and response.csv when
+    the results have a ``response`` section; returns their paths."""
     d = Path(directory)
-    return [
+    paths = [
         atomic_write_text(d / "tables.md", render_tables(results)),
         atomic_write_text(d / "table1.csv", rows_to_csv(table1_rows(results))),
         atomic_write_text(d / "table2.csv", rows_to_csv(table2_rows(results))),
     ]
+    if results.get("response") is not None:
+        rows = response_rows(results)
+        text = rows_to_csv(rows) if rows else ",".join(RESPONSE_COLUMNS) + "\n"
+        paths.append(atomic_write_text(d / "response.csv", text))
+    return paths

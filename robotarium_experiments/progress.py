@@ -66,6 +66,25 @@ class Progress:
 
         return observe
 
+    def response(self, name: str, mode: str, total: int) -> Callable[[int, int], None]:
+        """An ``on_event(served, total)`` observer for one response run (throttled like
+        `policy`); call `finish` when it is done."""
+        start = time.perf_counter()
+        state = {"last": start}
+        self._write(f"response {name} {mode}: 0/{total} events", final=False)
+
+        def observe(served: int, count: int) -> None:
+            now = time.perf_counter()
+            if now - state["last"] < self.interval:
+                return
+            state["last"] = now
+            self._write(
+                f"response {name} {mode}: {served}/{count} events  {now - start:.1f} s",
+                final=False,
+            )
+
+        return observe
+
     def finish(self, text: str) -> None:
         """Replace the policy's line with its final state."""
         self._write(text, final=True)

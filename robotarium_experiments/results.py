@@ -1,7 +1,9 @@
 """results.json: building it from a run's outcomes, and checking a file against its schema.
 
 The schema is documented in the README section on scenarios (``SCHEMA_VERSION`` 1);
-`check_results` is its executable form: required keys, their types and shapes.
+`check_results` is its executable form: required keys, their types and shapes. The response
+entries (top-level ``"response"`` and ``policies.<name>.response``) were added to version 1
+without a bump: they are additive, and a file without them (written before) still conforms.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coverage_policies.metrics import ResponseTimes
+from coverage_policies.response import ResponseResult, summarize
 from coverage_policies.runs import RunResult
 
 FloatArray = NDArray[np.float64]
@@ -23,6 +26,39 @@ SCHEMA_VERSION = 1
 #: Summary statistics stored for each rule and target set, seconds.
 STATISTICS: tuple[str, ...] = ("mean", "median", "p95", "worst")
 RULES: tuple[str, ...] = ("owner", "fastest")
+
+#: Per-event quantities summarised in each response entry (`summarize`: count, mean, median,
+#: p5, p95, min, max; null statistics when count is 0).
+RESPONSE_SUMMARIES: tuple[str, ...] = (
+    "measured",
+    "predicted",
+    "predicted_from_station",
+    "predicted_to_capture",
+    "ratio",
+    "capture_ratio",
+    "waiting",
+    "total",
+)
+#: Integer counts of each response entry.
+RESPONSE_COUNTS: tuple[str, ...] = (
+    "events",
+    "captured",
+    "abandoned",
+    "unserved",
+    "served_by_non_owner",
+    "steps",
+    "barrier_failures",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class ResponseRun:
+    """One finished response run of a policy: the `ResponseResult`, the simulated-time cap it
+    ran under (s) and the computer time it took (s)."""
+
+    result: ResponseResult
+    max_time: float
+    wall_time: float
 
 
 @dataclass(eq=False)
@@ -39,6 +75,8 @@ class PolicyOutcome:
     kind, cell_weights : the policy's partition and its weights (None, power w_i or v_i).
     targets : count (str) -> rule -> `ResponseTimes`.
     target_sets : per set of 100, rule -> `ResponseTimes`.
+    responses : response mode (``"single"``, ``"stream"``) -> `ResponseRun`, the modes that
+        finished.
     """
 
     run: RunResult
@@ -50,6 +88,7 @@ class PolicyOutcome:
     cost_name: str
     targets: dict[str, dict[str, ResponseTimes]] = field(default_factory=dict)
     target_sets: list[dict[str, ResponseTimes]] = field(default_factory=list)
+    responses: dict[str, ResponseRun] = field(default_factory=dict)
 
 
 def summary(times: ResponseTimes) -> dict[str, float]:
@@ -68,11 +107,66 @@ def subsample_indices(length: int, points: int) -> NDArray[np.intp]:
     return idx
 
 
-def policy_entry(outcome: PolicyOutcome, speeds: FloatArray, history_points: int) -> dict:
-    """The results.json entry of one policy."""
+def _finite_or_none(value: float) -> float | None:
+    return float(value) if np.isfinite(value) else None
+
+
+def response_summary(values: FloatArray) -> dict[str, float | None]:
+    """`summarize` of the finite ``values`` with NaN statistics as None (JSON null)."""
+    return {k: _finite_or_none(v) for k, v in summarize(values).items()}
+
+
+def response_entry(run: ResponseRun) -> dict[str, Any]:
+    """The results.json entry of one response run (one policy, one mode).
+
+    Per-event summaries: ``measured`` (capture minus dispatch), ``predicted`` (the d/v from
+    the responder's position at dispatch), ``predicted_from_station``, ``predicted_to_capture``
+    (the straight drive to the capture circle), ``ratio`` (measured / predicted),
+    ``capture_ratio`` (measured / predicted_to_capture), ``waiting`` (dispatch minus arrival)
+    and ``total`` (waiting + measured); each over the events where it is defined.
+    """
+    r = run.result
+    captured = r.captured
+    m = int(r.events.shape[0])
+    n_captured, n_abandoned = int(captured.sum()), int(r.abandoned.sum())
+    return {
+        "events": m,
+        "captured": n_captured,
+        "abandoned": n_abandoned,
+        "unserved": m - n_captured - n_abandoned,
+        "served_by_non_owner": int(r.handed_over.sum()),
+        "measured": response_summary(r.measured),
+        "predicted": response_summary(r.predicted),
+        "predicted_from_station": response_summary(r.predicted_from_station),
+        "predicted_to_capture": response_summary(
+            np.where(np.isfinite(r.predicted), r.predicted_to_capture, np.nan)
+        ),
+        "ratio": response_summary(r.ratios),
+        "capture_ratio": response_summary(r.capture_ratios),
+        "waiting": response_summary(r.waiting),
+        "total": response_summary(r.waiting + r.measured),
+        "departures": {
+            group: {k: _finite_or_none(v) for k, v in stats.items()}
+            for group, stats in r.departures().items()
+        },
+        "safety": {**r.safety.to_dict(), "checked_by": "testbed"},
+        "barrier_failures": int(r.barrier_failures),
+        "completed": bool(r.completed),
+        "steps": int(r.steps),
+        "simulated_time_s": float(r.steps * r.dt),
+        "max_time_s": float(run.max_time),
+        "wall_time_s": float(run.wall_time),
+    }
+
+
+def policy_entry(
+    outcome: PolicyOutcome, speeds: FloatArray, history_points: int, *, response: bool = False
+) -> dict:
+    """The results.json entry of one policy; with ``response`` (the scenario has a
+    ``response`` section) also its ``"response"`` object, one `response_entry` per mode."""
     run = outcome.run
     idx = subsample_indices(run.costs.size, history_points)
-    return {
+    entry = {
         "kind": outcome.kind,
         "cost": outcome.cost_name,
         "cell_weights": None if outcome.cell_weights is None else outcome.cell_weights.tolist(),
@@ -97,6 +191,9 @@ def policy_entry(outcome: PolicyOutcome, speeds: FloatArray, history_points: int
         },
         "target_sets": [{rule: summary(t) for rule, t in s.items()} for s in outcome.target_sets],
     }
+    if response:
+        entry["response"] = {mode: response_entry(r) for mode, r in outcome.responses.items()}
+    return entry
 
 
 # -- the checker ------------------------------------------------------------------------------
@@ -146,6 +243,99 @@ def _check_stats(where: str, value: Any, problems: list[str]) -> None:
             stats["median"] <= stats["p95"] <= stats["worst"]
         ):
             problems.append(f"{where}.{rule}: needs median <= p95 <= worst")
+
+
+def _check_summary(where: str, value: Any, problems: list[str], *, ratio: bool = False) -> None:
+    if not isinstance(value, Mapping):
+        problems.append(f"{where}: must be an object")
+        return
+    count = value.get("count")
+    if not _is_number(count) or count < 0:
+        problems.append(f"{where}.count: must be a number >= 0")
+        count = None
+    keys = ("mean", "median", "p5", "p95") if ratio else ("mean", "median", "p95")
+    for key in keys:
+        if key not in value:
+            problems.append(f"{where}.{key}: missing")
+        elif value[key] is None:
+            if count is not None and count > 0:
+                problems.append(f"{where}.{key}: null only when count is 0")
+        elif not _is_number(value[key]):
+            problems.append(f"{where}.{key}: must be a number or null")
+    if all(_is_number(value.get(k)) for k in ("median", "p95")) and value["median"] > value["p95"]:
+        problems.append(f"{where}: needs median <= p95")
+
+
+def _check_response_entry(where: str, value: Any, problems: list[str]) -> None:
+    if not isinstance(value, Mapping):
+        problems.append(f"{where}: must be an object")
+        return
+    for key in RESPONSE_COUNTS:
+        if not _is_int(value.get(key)) or value[key] < 0:
+            problems.append(f"{where}.{key}: must be an integer >= 0")
+    if all(_is_int(value.get(k)) for k in ("events", "captured", "abandoned", "unserved")) and (
+        value["captured"] + value["abandoned"] + value["unserved"] != value["events"]
+    ):
+        problems.append(f"{where}: needs captured + abandoned + unserved == events")
+    for key in RESPONSE_SUMMARIES:
+        _check_summary(f"{where}.{key}", value.get(key), problems, ratio=key == "ratio")
+    departures = value.get("departures")
+    if not isinstance(departures, Mapping) or "all" not in departures:
+        problems.append(f"{where}.departures: must be an object with an 'all' group")
+    else:
+        for group, stats in departures.items():
+            _check_summary(f"{where}.departures.{group}", stats, problems)
+    safety = value.get("safety")
+    if not isinstance(safety, Mapping):
+        problems.append(f"{where}.safety: must be an object")
+    else:
+        for key in ("collisions", "boundary_violations", "steps"):
+            if not _is_int(safety.get(key)) or safety[key] < 0:
+                problems.append(f"{where}.safety.{key}: must be an integer >= 0")
+    if not isinstance(value.get("completed"), bool):
+        problems.append(f"{where}.completed: must be true or false")
+    for key in ("simulated_time_s", "max_time_s", "wall_time_s"):
+        if not _is_number(value.get(key)) or value[key] < 0:
+            problems.append(f"{where}.{key}: must be a number >= 0")
+
+
+def _response_modes(response: Any, problems: list[str]) -> list[str]:
+    """The modes of the top-level ``response`` object (checking it); [] if it is null."""
+    if response is None:
+        return []
+    if not isinstance(response, Mapping):
+        problems.append("response: must be an object or null")
+        return []
+    modes = response.get("modes")
+    if not (isinstance(modes, list) and modes and all(m in ("single", "stream") for m in modes)):
+        problems.append("response.modes: must be a non-empty list of 'single' / 'stream'")
+        modes = []
+    if not (response.get("file") is None or isinstance(response.get("file"), str)):
+        problems.append("response.file: must be a relative path string or null")
+    for key in ("events", "stream_events"):
+        if not _is_int(response.get(key)) or response[key] < 1:
+            problems.append(f"response.{key}: must be an integer >= 1")
+    for key in ("capture_radius", "dwell", "wall_margin"):
+        if not _is_number(response.get(key)) or response[key] < 0:
+            problems.append(f"response.{key}: must be a number >= 0")
+    if response.get("rule") not in ("owner", "fastest"):
+        problems.append("response.rule: must be 'owner' or 'fastest'")
+    paired = response.get("paired", {})
+    if not isinstance(paired, Mapping):
+        problems.append("response.paired: must be an object")
+    else:
+        for mode, value in paired.items():
+            where = f"response.paired.{mode}"
+            if not isinstance(value, Mapping) or not _is_int(value.get("events")):
+                problems.append(f"{where}: must be an object with an integer 'events'")
+                continue
+            for key in ("predicted_mean", "measured_mean", "total_mean"):
+                means = value.get(key)
+                if not isinstance(means, Mapping) or not all(
+                    m is None or _is_number(m) for m in means.values()
+                ):
+                    problems.append(f"{where}.{key}: must map policies to numbers or null")
+    return list(modes)
 
 
 def check_results(data: Any) -> list[str]:
@@ -205,6 +395,9 @@ def check_results(data: Any) -> list[str]:
         sets = 0
     if not data["policies"] and data["status"] == "complete":
         problems.append("policies: a complete run has at least one policy")
+    # Absent in files written before response runs existed: the same as null.
+    response = data.get("response")
+    modes = _response_modes(response, problems)
     for name, entry in data["policies"].items():
         where = f"policies.{name}"
         if not isinstance(entry, Mapping):
@@ -263,6 +456,23 @@ def check_results(data: Any) -> list[str]:
                     problems.append(f"{where}.target_sets: must have {sets} entries")
             for i, value in enumerate(target_sets):
                 _check_stats(f"{where}.target_sets[{i}]", value, problems)
+        if response is None:
+            if "response" in entry:
+                problems.append(f"{where}.response: present but the top-level response is null")
+            continue
+        runs = entry.get("response")
+        if not isinstance(runs, Mapping):
+            problems.append(f"{where}.response: must be an object")
+            continue
+        # Response runs follow the targets; an interrupted run may have only some.
+        if data["status"] == "complete":
+            missing = [m for m in modes if m not in runs]
+            if missing:
+                problems.append(f"{where}.response: missing modes {missing}")
+        for mode, value in runs.items():
+            if mode not in modes:
+                problems.append(f"{where}.response.{mode}: not in response.modes")
+            _check_response_entry(f"{where}.response.{mode}", value, problems)
     for i, item in enumerate(data["figures"]):
         if not isinstance(item, str):
             problems.append(f"figures[{i}]: must be a relative path string")

@@ -5,17 +5,22 @@ Phases, each timed into provenance.json:
 1. ``policy:<name>`` for each policy, on the scenario's backend (`run_policy`);
 2. ``targets``: the target sets and counts drawn (seeded) from the density and every finished
    formation scored by the owner rule (its own partition) and the fastest-responder rule;
-3. ``write``: results.json, trajectories.npz, targets.npz, tables;
-4. ``figures`` and ``video`` (the rendering module is imported only then).
+3. ``response`` (only with a ``response`` section; results.json is written first): from
+   every finished formation, the same seeded events serviced on the testbed, one mode after
+   the other (`respond`), timed as ``response:<policy>:<mode>``;
+4. ``write``: results.json, trajectories.npz, targets.npz, response.npz, tables;
+5. ``figures`` and ``video`` (the rendering module is imported only then).
 
 A KeyboardInterrupt stops the phase it lands in; finished policies are still scored and
-written, and results.json says ``"status": "interrupted"``. Any other exception is recorded as
-``"status": "failed"`` with what finished, then re-raised.
+written (with the response runs that finished), and results.json says
+``"status": "interrupted"``. Any other exception is recorded as ``"status": "failed"`` with
+what finished, then re-raised.
 """
 
 from __future__ import annotations
 
 import math
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -27,6 +32,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from coverage_policies.metrics import ResponseTimes, response_times
 from coverage_policies.policies import CoveragePolicy, CoverageSettings, PolicyStep
+from coverage_policies.response import (
+    DEFAULT_GIVE_UP,
+    STATION_TOLERANCE,
+    ResponseResult,
+    run_response,
+    summarize,
+)
 from coverage_policies.runs import run_ideal, run_testbed
 from coverage_policies.targets import sample_targets
 from robotarium_experiments.outputs import (
@@ -36,11 +48,26 @@ from robotarium_experiments.outputs import (
     atomic_write_text,
     write_tables,
 )
-from robotarium_experiments.plan import Plan
+from robotarium_experiments.plan import (
+    Plan,
+    ResponseEvents,
+    draw_response_events,
+    response_backend_options,
+    response_max_time,
+    response_region,
+    response_safety_radius,
+    response_walls,
+)
 from robotarium_experiments.progress import Progress
 from robotarium_experiments.provenance import PhaseTimer, now_iso, provenance
-from robotarium_experiments.results import SCHEMA_VERSION, PolicyOutcome, policy_entry
-from robotarium_experiments.scenario import dump_scenario
+from robotarium_experiments.results import (
+    SCHEMA_VERSION,
+    PolicyOutcome,
+    ResponseRun,
+    policy_entry,
+)
+from robotarium_experiments.scenario import TESTBED_BACKENDS, dump_scenario
+from robotarium_sim.constants import MAX_LINEAR_VELOCITY
 from robotarium_sim.safety import SafetyMonitor
 
 FloatArray = NDArray[np.float64]
@@ -220,6 +247,12 @@ class RunState:
     error: str | None = None
     written_trajectories: tuple[str, ...] = ()
     written_targets: bool = False
+    response_events: dict[str, ResponseEvents] | None = None
+    written_response: tuple[tuple[str, str], ...] = ()
+
+    def response_runs(self) -> tuple[tuple[str, str], ...]:
+        """``(policy, mode)`` of every finished response run, by policy."""
+        return tuple((name, mode) for name, o in self.outcomes.items() for mode in o.responses)
 
 
 def build_results(state: RunState) -> dict[str, Any]:
@@ -260,8 +293,11 @@ def build_results(state: RunState) -> dict[str, Any]:
             ),
             "file": "targets.npz" if state.written_targets else None,
         },
+        "response": response_settings(state),
         "policies": {
-            name: policy_entry(o, plan.speeds, sc.outputs.cost_history_points)
+            name: policy_entry(
+                o, plan.speeds, sc.outputs.cost_history_points, response=sc.response is not None
+            )
             for name, o in state.outcomes.items()
         },
         "figures": list(state.figures),
@@ -271,11 +307,76 @@ def build_results(state: RunState) -> dict[str, Any]:
             "provenance": "provenance.json",
             "trajectories": "trajectories.npz" if state.written_trajectories else None,
             "targets": "targets.npz" if state.written_targets else None,
-            "tables": ["tables.md", "table1.csv", "table2.csv"],
+            "response": "response.npz" if state.written_response else None,
+            "tables": ["tables.md", "table1.csv", "table2.csv"]
+            + (["response.csv"] if sc.response is not None else []),
         },
         "warnings": list(plan.warnings),
         "notes": list(state.notes) + list(state.failures),
     }
+
+
+def response_settings(state: RunState) -> dict[str, Any] | None:
+    """The top-level ``"response"`` object of results.json: the settings the response runs
+    used (None without a ``response`` section)."""
+    sc = state.plan.scenario
+    spec = sc.response
+    if spec is None:
+        return None
+    region = response_region(sc)
+    b = sc.barrier
+    rng = f"[{sc.seed}, 2]" if spec.seed is None else str(spec.seed)
+    return {
+        "modes": list(spec.modes),
+        "events": spec.events,
+        "stream_events": spec.stream_events,
+        "rate": spec.rate,
+        "rule": spec.rule,
+        "capture_radius": spec.capture_radius,
+        "dwell": spec.dwell,
+        "wall_margin": spec.wall_margin,
+        "region": None if region is None else list(region.as_tuple()),
+        "walls": list(response_walls(sc)),
+        "backend": spec.backend,
+        "backend_options": response_backend_options(sc),
+        "barrier": {
+            "kind": "unicycle_with_boundary",
+            "gain": b.gain,
+            "safety_radius": response_safety_radius(sc),
+            "projection_distance": b.projection_distance,
+            "magnitude_limit": MAX_LINEAR_VELOCITY,
+        },
+        "give_up": list(DEFAULT_GIVE_UP),
+        "seed": spec.seed,
+        "rng": f"numpy.random.default_rng({rng}).spawn(2): single, stream",
+        "max_time": spec.max_time,
+        "paired": paired_response(state),
+        "file": "response.npz" if state.written_response else None,
+    }
+
+
+def paired_response(state: RunState) -> dict[str, Any]:
+    """Per mode, the means over the events that every policy run in that mode captured (an
+    event any of them abandoned is left out for all, so the means compare the same events):
+    ``{"policies", "events", "of", "predicted_mean", "measured_mean", "total_mean"}``, the
+    means by policy (null when no event is common)."""
+    out: dict[str, Any] = {}
+    for mode, runs in _responses_by_mode(state).items():
+        common = np.all([r.captured for r in runs.values()], axis=0)
+        k = int(common.sum())
+
+        def mean(values: FloatArray, keep: NDArray[np.bool_] = common, k: int = k) -> Any:
+            return float(values[keep].mean()) if k else None
+
+        out[mode] = {
+            "policies": list(runs),
+            "events": k,
+            "of": int(common.size),
+            "predicted_mean": {n: mean(r.predicted) for n, r in runs.items()},
+            "measured_mean": {n: mean(r.measured) for n, r in runs.items()},
+            "total_mean": {n: mean(r.waiting + r.measured) for n, r in runs.items()},
+        }
+    return out
 
 
 def write_trajectories(path: Path, plan: Plan, outcomes: dict[str, PolicyOutcome]) -> None:
@@ -308,8 +409,59 @@ def write_targets(path: Path, targets: TargetDraw) -> None:
     atomic_write_npz(path, arrays)
 
 
+#: Per-event arrays of a `ResponseResult` written to response.npz.
+RESPONSE_ARRAYS: tuple[str, ...] = (
+    "arrival_times",
+    "dispatch_times",
+    "capture_times",
+    "responders",
+    "owners",
+    "handed_over",
+    "abandoned",
+    "predicted",
+    "predicted_from_station",
+    "predicted_to_capture",
+    "measured",
+    "waiting",
+    "heading_error",
+    "barrier_steps",
+    "min_clearance",
+    "wall_distance",
+)
+
+
+def write_response(path: Path, state: RunState) -> None:
+    """response.npz: ``policies`` and ``modes`` (names); per mode ``<mode>_events`` (M, 2)
+    (the same for every policy) and, for the stream, ``stream_arrivals`` (M,); per policy and
+    mode ``<policy>_<mode>_<array>`` for each of `RESPONSE_ARRAYS` (M,), ``..._stations``
+    (3, N), ``..._speeds`` (N,), ``..._poses`` (steps + 1, 3, N) float32 (every step), and
+    ``..._steps``, ``..._dt``, ``..._completed`` scalars."""
+    events = state.response_events or {}
+    arrays: dict[str, Any] = {
+        "policies": np.array([n for n, o in state.outcomes.items() if o.responses], dtype=str),
+        "modes": np.array(list(events), dtype=str),
+    }
+    for mode, ev in events.items():
+        arrays[f"{mode}_events"] = ev.events
+        if ev.arrival_times is not None:
+            arrays[f"{mode}_arrivals"] = ev.arrival_times
+    for name, o in state.outcomes.items():
+        for mode, run in o.responses.items():
+            r, key = run.result, f"{name}_{mode}"
+            for attr in RESPONSE_ARRAYS:
+                arrays[f"{key}_{attr}"] = getattr(r, attr)
+            arrays[f"{key}_stations"] = r.stations
+            arrays[f"{key}_speeds"] = r.speeds
+            arrays[f"{key}_poses"] = r.poses.astype(np.float32)
+            arrays[f"{key}_steps"] = np.int64(r.steps)
+            arrays[f"{key}_dt"] = np.float64(r.dt)
+            arrays[f"{key}_completed"] = np.bool_(r.completed)
+    atomic_write_npz(path, arrays)
+
+
 def write_state(state: RunState) -> None:
-    """Write results.json, tables and (once per change) trajectories.npz and targets.npz."""
+    """Write results.json, tables and (once per change) trajectories.npz, targets.npz and
+    response.npz."""
     d = state.directory
     plan = state.plan
     if plan.scenario.outputs.trajectories and state.outcomes:
@@ -320,6 +472,10 @@ def write_state(state: RunState) -> None:
     if state.targets is not None and not state.written_targets:
         write_targets(d / "targets.npz", state.targets)
         state.written_targets = True
+    runs = state.response_runs()
+    if runs and runs != state.written_response:
+        write_response(d / "response.npz", state)
+        state.written_response = runs
     results = build_results(state)
     atomic_write_json(d / "results.json", results)
     write_tables(d, results)
@@ -415,6 +571,15 @@ def render_figures(state: RunState, progress: Progress) -> None:
                     lambda path, f: f(path, times),
                 )
             )
+    for mode, responses in _responses_by_mode(state).items():
+        title = _response_title(plan, mode)
+        jobs.append(
+            (
+                f"response_{mode}.png",
+                "figure_response",
+                lambda path, f, r=responses, t=title: f(path, r, title=t),
+            )
+        )
     directory = state.directory / "figures"
     for filename, function, call in jobs:
         render = getattr(fig, function, None)
@@ -431,6 +596,53 @@ def render_figures(state: RunState, progress: Progress) -> None:
             continue
         state.figures.append(rel)
     progress.note(f"figures: {len(state.figures)} written to {directory}")
+
+
+def _responses_by_mode(state: RunState) -> dict[str, dict[str, ResponseResult]]:
+    """mode -> policy -> `ResponseResult` of the finished response runs."""
+    out: dict[str, dict[str, ResponseResult]] = {}
+    for mode in state.response_events or {}:
+        runs = {
+            n: o.responses[mode].result for n, o in state.outcomes.items() if mode in o.responses
+        }
+        if runs:
+            out[mode] = runs
+    return out
+
+
+def _response_title(plan: Plan, mode: str) -> str:
+    spec = plan.scenario.response
+    assert spec is not None
+    if mode == "single":
+        what = f"{spec.events} single events"
+    else:
+        what = f"a Poisson stream of {spec.stream_events} events at {spec.rate:g}/s"
+    return f"Response on the testbed ({spec.backend}), {what}, {spec.rule} rule"
+
+
+def response_video_window(
+    result: ResponseResult, dwell: float, *, lead: float = 0.5
+) -> tuple[int, tuple[float, float]] | None:
+    """The typical event of a response run and the time window that shows it.
+
+    The event is the captured one whose measured / predicted ratio is nearest the median
+    (the first such); the window runs from ``lead`` seconds before its release to when its
+    responder is back within `STATION_TOLERANCE` of its station after the dwell (the end of
+    the run if never). None when no event was captured.
+    """
+    ratios = result.ratios
+    ok = np.flatnonzero(np.isfinite(ratios))
+    if ok.size == 0:
+        return None
+    j = int(ok[np.argmin(np.abs(ratios[ok] - np.median(ratios[ok])))])
+    i = int(result.responders[j])
+    dt = result.dt
+    after = math.ceil((result.capture_times[j] + dwell) / dt - 1e-9)
+    xy = result.poses[after:, :2, i]
+    home = np.hypot(xy[:, 0] - result.stations[0, i], xy[:, 1] - result.stations[1, i])
+    back = np.flatnonzero(home <= STATION_TOLERANCE)
+    end = (after + int(back[0])) * dt if back.size else result.steps * dt
+    return j, (max(0.0, float(result.arrival_times[j]) - lead), float(end))
 
 
 def _largest_target_key(plan: Plan) -> str | int | None:
@@ -506,6 +718,40 @@ def render_videos(state: RunState, progress: Progress) -> None:
             ),
         ),
     ]
+    single = outcome.responses.get("single")
+    spec = plan.scenario.response
+    if single is not None and spec is not None:
+        found = response_video_window(single.result, spec.dwell)
+        if found is None:
+            state.notes.append("video_response skipped: no event was captured")
+        else:
+            event, window = found
+            jobs.append(
+                (
+                    f"video_response_{name}.mp4",
+                    "write_response_video",
+                    lambda path, f: {
+                        "frames": int(
+                            f(
+                                path,
+                                single.result,
+                                domain,
+                                window=window,
+                                highlight=event,
+                                density=plan.settings.density,
+                                fps=out.video_fps,
+                                every=out.video_every,
+                            )
+                        ),
+                        "view": "response",
+                        "mode": "single",
+                        "event": event,
+                        "window": list(window),
+                    },
+                )
+            )
+    elif spec is not None:
+        state.notes.append(f"video_response skipped: {name!r} has no single-event response run")
     for filename, function, call in jobs:
         render = getattr(video, function, None)
         if render is None:
@@ -555,6 +801,92 @@ def _score_all(state: RunState, progress: Progress) -> None:
     parts = [f"{len(state.targets.sets)} x {SET_SIZE}"] if len(state.targets.sets) else []
     parts += [f"{c:,}" for c in state.targets.counts]
     progress.note(f"targets: {' + '.join(parts)} drawn and scored")
+
+
+def response_stations(plan: Plan, outcome: PolicyOutcome) -> FloatArray:
+    """(3, N) stations of the response runs: the formation's final poses as robot poses.
+
+    With ``backend.policy_point: projected`` the final poses are the points
+    ``projection_distance`` ahead of the robots; the stations are the robot centres behind
+    them (a response run starts the robots there)."""
+    sc = plan.scenario
+    x = outcome.final_poses.T.copy()
+    if sc.backend.kind in TESTBED_BACKENDS and sc.backend.policy_point == "projected":
+        d = sc.barrier.projection_distance
+        x[0] -= d * np.cos(x[2])
+        x[1] -= d * np.sin(x[2])
+    return x
+
+
+def respond(
+    plan: Plan,
+    outcome: PolicyOutcome,
+    events: ResponseEvents,
+    on_event: Callable[[int, int], None] | None = None,
+) -> ResponseRun:
+    """One response run of ``outcome``'s formation on ``events`` (`run_response` with the
+    scenario's ``response`` and ``barrier`` settings, the partition of the policy)."""
+    sc = plan.scenario
+    spec = sc.response
+    if spec is None:
+        raise ValueError("respond needs a scenario with a response section")
+    max_time = response_max_time(plan, events)
+    start = time.perf_counter()
+    result = run_response(
+        response_stations(plan, outcome),
+        plan.speeds,
+        events.events,
+        events.arrival_times,
+        kind=outcome.kind,  # type: ignore[arg-type]
+        weights=outcome.cell_weights,
+        rule=spec.rule,
+        capture_radius=spec.capture_radius,
+        dwell=spec.dwell,
+        backend=spec.backend,
+        backend_options=response_backend_options(sc),
+        barrier_gain=sc.barrier.gain,
+        safety_radius=response_safety_radius(sc),
+        projection_distance=sc.barrier.projection_distance,
+        boundary_points=response_walls(sc),
+        max_time=max_time,
+        on_event=on_event,
+    )
+    return ResponseRun(result=result, max_time=max_time, wall_time=time.perf_counter() - start)
+
+
+def _response_line(name: str, mode: str, run: ResponseRun) -> str:
+    r = run.result
+    how = "" if r.completed else f" (stopped at max_time {run.max_time:.0f} s)"
+    return (
+        f"response {name} {mode}: {int(r.captured.sum())}/{r.events.shape[0]} captured, "
+        f"{int(r.abandoned.sum())} abandoned, {int(r.handed_over.sum())} handed over; "
+        f"measured mean {summarize(r.measured)['mean']:.3f} s, predicted "
+        f"{summarize(r.predicted)['mean']:.3f} s, ratio median "
+        f"{summarize(r.ratios)['median']:.3f}; collisions {r.safety.collisions}{how}; "
+        f"{r.steps} steps, {run.wall_time:.1f} s"
+    )
+
+
+def _respond_all(state: RunState, progress: Progress, timer: PhaseTimer) -> None:
+    """Every mode for every finished policy (mode by mode, so an interrupted phase keeps
+    complete paired comparisons), skipping runs already done."""
+    plan = state.plan
+    if state.response_events is None:
+        state.response_events = draw_response_events(plan)
+    for mode, events in state.response_events.items():
+        for name, outcome in state.outcomes.items():
+            if mode in outcome.responses:
+                continue
+            observer = progress.response(name, mode, events.events.shape[0])
+            with timer.phase(f"response:{name}:{mode}"):
+                run = respond(plan, outcome, events, observer)
+            outcome.responses[mode] = run
+            progress.finish(_response_line(name, mode, run))
+            if not run.result.completed:
+                state.notes.append(
+                    f"response {name} {mode}: stopped at max_time {run.max_time:g} s before "
+                    "every event was served and every robot was home"
+                )
 
 
 def execute(
@@ -623,6 +955,13 @@ def execute(
         phase = "targets"
         with timer.phase("targets"):
             _score_all(state, progress)
+        if sc.response is not None:
+            # The coverage results go to disk before the long response phase, then again.
+            phase = "write"
+            with timer.phase("write"):
+                write_state(state)
+            phase = "response"
+            _respond_all(state, progress, timer)
         phase = "write"
         with timer.phase("write"):
             write_state(state)

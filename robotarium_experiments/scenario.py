@@ -297,6 +297,41 @@ class TargetsSpec(_Model):
         return self
 
 
+#: Response run modes: events one at a time, or a Poisson stream.
+ResponseMode = Literal["single", "stream"]
+
+
+class ResponseSpec(_Model):
+    """Response runs from each final formation: events serviced on the testbed (issue 6)."""
+
+    modes: Annotated[list[ResponseMode], Field(min_length=1)] = Field(
+        default_factory=lambda: ["single"]
+    )
+    events: PosInt = 200
+    stream_events: PosInt = 100
+    rate: PosFloat | None = None
+    rule: Literal["owner", "fastest"] = "owner"
+    capture_radius: PosFloat = 0.05
+    dwell: NonNegFloat = 1.0
+    wall_margin: NonNegFloat = 0.1
+    backend: Literal["pybullet", "kinematic"] = "pybullet"
+    seed: NonNegInt | None = None
+    max_time: PosFloat | None = None
+
+    @model_validator(mode="after")
+    def _check(self) -> ResponseSpec:
+        problems: list[tuple[tuple[str | int, ...], str]] = []
+        seen: set[str] = set()
+        for i, mode in enumerate(self.modes):
+            if mode in seen:
+                problems.append((("modes", i), f"{mode!r} is listed twice"))
+            seen.add(mode)
+        if "stream" in self.modes and self.rate is None:
+            problems.append((("rate",), "required when modes contains 'stream'"))
+        _raise(problems)
+        return self
+
+
 class OutputsSpec(_Model):
     """What a run writes besides results.json, scenario.yaml, provenance.json, tables."""
 
@@ -326,6 +361,7 @@ class Scenario(_Model):
     stop: StopSpec = Field(default_factory=StopSpec)
     targets: TargetsSpec = Field(default_factory=TargetsSpec)
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
+    response: ResponseSpec | None = None
 
     @model_validator(mode="after")
     def _check(self) -> Scenario:
@@ -333,15 +369,20 @@ class Scenario(_Model):
         video = self.outputs.video_policy
         if video is not None and video not in self.policies.names:
             problems.append((("outputs", "video_policy"), f"{video!r} is not in policies.names"))
-        if self.backend.kind in TESTBED_BACKENDS:
+        if self.backend.kind in TESTBED_BACKENDS or self.response is not None:
             xmin, xmax, ymin, ymax = ARENA
             d = self.domain
+            # Response runs always drive robot bodies, whatever the coverage backend.
+            where = (
+                f"on the testbed (backend.kind {self.backend.kind!r})"
+                if self.backend.kind in TESTBED_BACKENDS
+                else "for the response runs on the testbed"
+            )
             if d.xmin < xmin or d.xmax > xmax or d.ymin < ymin or d.ymax > ymax:
                 problems.append(
                     (
                         ("domain",),
-                        f"must lie inside the arena {ARENA} on the testbed "
-                        f"(backend.kind {self.backend.kind!r}), got {d.as_tuple()}",
+                        f"must lie inside the arena {ARENA} {where}, got {d.as_tuple()}",
                     )
                 )
         _raise(problems)
