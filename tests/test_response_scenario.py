@@ -22,8 +22,9 @@ from robotarium_experiments.plan import (
     response_safety_radius,
 )
 from robotarium_experiments.progress import Progress
+from robotarium_experiments.rendering import response_video_window
 from robotarium_experiments.results import check_results
-from robotarium_experiments.runner import execute, response_video_window
+from robotarium_experiments.runner import execute
 from robotarium_experiments.scenario import (
     ResponseSpec,
     ScenarioError,

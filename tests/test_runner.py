@@ -13,6 +13,7 @@ import pytest
 from coverage_policies.metrics import response_times
 from coverage_policies.policies import POLICIES
 from robotarium_experiments import runner
+from robotarium_experiments.coverage_phase import draw_targets, logged_safety, motion_headings
 from robotarium_experiments.outputs import (
     PUBLISHED_TABLE1,
     PUBLISHED_TABLE2,
@@ -25,13 +26,7 @@ from robotarium_experiments.outputs import (
 )
 from robotarium_experiments.plan import Plan, build_plan
 from robotarium_experiments.results import check_results, subsample_indices
-from robotarium_experiments.runner import (
-    EXIT_INTERRUPTED,
-    draw_targets,
-    execute,
-    logged_safety,
-    motion_headings,
-)
+from robotarium_experiments.runner import EXIT_INTERRUPTED, execute
 from robotarium_experiments.scenario import validate_data
 
 SMALL = {

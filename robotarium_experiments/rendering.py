@@ -1,0 +1,293 @@
+"""Rendering a run's figures and videos; a renderer that is missing or fails is noted, never
+fatal (the run's results are on disk before this)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from coverage_policies.response import STATION_TOLERANCE, ResponseResult
+from robotarium_experiments.outputs import atomic_path
+from robotarium_experiments.plan import Plan
+from robotarium_experiments.progress import Progress
+from robotarium_experiments.results import PolicyOutcome
+from robotarium_experiments.run_state import RunState
+
+FloatArray = NDArray[np.float64]
+
+
+def _fig3_pair(speeds: FloatArray) -> tuple[int, int] | None:
+    slow, fast = int(np.argmin(speeds)), int(np.argmax(speeds))
+    return None if math.isclose(speeds[slow], speeds[fast]) else (slow, fast)
+
+
+def render_figures(state: RunState, progress: Progress) -> None:
+    """The figures of the run into ``figures/``; missing renderers are noted, not fatal."""
+    try:
+        from robotarium_experiments import figures as fig
+    except ImportError as error:
+        state.notes.append(f"figures skipped: robotarium_experiments.figures unavailable ({error})")
+        progress.note(state.notes[-1])
+        return
+    plan = state.plan
+    density, domain = plan.settings.density, plan.settings.domain.as_tuple()
+    p0 = plan.initial_poses[:2].T
+    outcomes = state.outcomes
+    jobs: list[tuple[str, str, Callable[[Path, Callable[..., Any]], Any]]] = [
+        (
+            "fig1_voronoi.png",
+            "figure_partition",
+            lambda path, f: f(
+                path,
+                p0,
+                density,
+                domain,
+                kind="voronoi",
+                title="Standard Voronoi cells at the initial poses (Fig. 1)",
+            ),
+        ),
+        (
+            "fig2_mw.png",
+            "figure_partition",
+            lambda path, f: f(
+                path,
+                p0,
+                density,
+                domain,
+                kind="mw",
+                weights=plan.speeds,
+                title="MW Voronoi cells at the initial poses (Fig. 2)",
+            ),
+        ),
+    ]
+    pair = _fig3_pair(plan.speeds)
+    if pair is not None:
+        jobs.append(
+            (
+                "fig3_two_robots.png",
+                "figure_two_robots",
+                lambda path, f: f(path, p0[list(pair)], plan.speeds[list(pair)], domain),
+            )
+        )
+    else:
+        state.notes.append("fig3_two_robots.png skipped: all robots have the same speed")
+    if outcomes:
+        finals = {n: o.final_poses[:, :2] for n, o in outcomes.items()}
+        cells = {n: (o.kind, o.cell_weights) for n, o in outcomes.items()}
+        jobs.append(
+            (
+                "fig5_formations.png",
+                "figure_formations",
+                lambda path, f: f(path, finals, cells, density, domain),
+            )
+        )
+        costs = {n: o.run.costs for n, o in outcomes.items()}
+        jobs.append(("costs.png", "figure_costs", lambda path, f: f(path, costs, plan.dt)))
+    if state.targets is not None and len(state.targets.sets):
+        sets = list(state.targets.sets)
+        jobs.append(
+            (
+                "fig6_target_sets.png",
+                "figure_target_sets",
+                lambda path, f: f(path, sets, density, domain),
+            )
+        )
+    if state.scored and outcomes:
+        key = _largest_target_key(plan)
+        if key is not None:
+            times = {n: _owner_times(o, key) for n, o in outcomes.items()}
+            jobs.append(
+                (
+                    "time_distributions.png",
+                    "figure_time_distributions",
+                    lambda path, f: f(path, times),
+                )
+            )
+    for mode, responses in state.responses_by_mode().items():
+        title = _response_title(plan, mode)
+        jobs.append(
+            (
+                f"response_{mode}.png",
+                "figure_response",
+                lambda path, f, r=responses, t=title: f(path, r, title=t),
+            )
+        )
+    directory = state.directory / "figures"
+    for filename, function, call in jobs:
+        render = getattr(fig, function, None)
+        if render is None:
+            state.notes.append(f"{filename} skipped: figures.{function} is not implemented")
+            continue
+        rel = f"figures/{filename}"
+        try:
+            with atomic_path(directory / filename) as tmp:
+                call(tmp, render)
+        except Exception as error:  # a broken figure must not lose the run
+            state.failures.append(f"{rel} failed: {type(error).__name__}: {error}")
+            progress.note(state.failures[-1])
+            continue
+        state.figures.append(rel)
+    progress.note(f"figures: {len(state.figures)} written to {directory}")
+
+
+def _response_title(plan: Plan, mode: str) -> str:
+    spec = plan.scenario.response
+    assert spec is not None
+    if mode == "single":
+        what = f"{spec.events} single events"
+    else:
+        what = f"a Poisson stream of {spec.stream_events} events at {spec.rate:g}/s"
+    return f"Response on the testbed ({spec.backend}), {what}, {spec.rule} rule"
+
+
+def response_video_window(
+    result: ResponseResult, dwell: float, *, lead: float = 0.5
+) -> tuple[int, tuple[float, float]] | None:
+    """The typical event of a response run and the time window that shows it.
+
+    The event is the captured one whose measured / predicted ratio is nearest the median
+    (the first such); the window runs from ``lead`` seconds before its release to when its
+    responder is back within `STATION_TOLERANCE` of its station after the dwell (the end of
+    the run if never). None when no event was captured.
+    """
+    ratios = result.ratios
+    ok = np.flatnonzero(np.isfinite(ratios))
+    if ok.size == 0:
+        return None
+    j = int(ok[np.argmin(np.abs(ratios[ok] - np.median(ratios[ok])))])
+    i = int(result.responders[j])
+    dt = result.dt
+    after = math.ceil((result.capture_times[j] + dwell) / dt - 1e-9)
+    xy = result.poses[after:, :2, i]
+    home = np.hypot(xy[:, 0] - result.stations[0, i], xy[:, 1] - result.stations[1, i])
+    back = np.flatnonzero(home <= STATION_TOLERANCE)
+    end = (after + int(back[0])) * dt if back.size else result.steps * dt
+    return j, (max(0.0, float(result.arrival_times[j]) - lead), float(end))
+
+
+def _largest_target_key(plan: Plan) -> str | int | None:
+    counts = plan.scenario.targets.counts
+    if counts:
+        return str(max(counts))
+    return 0 if plan.scenario.targets.sets_of_100 else None
+
+
+def _owner_times(outcome: PolicyOutcome, key: str | int) -> FloatArray:
+    if isinstance(key, int):
+        return outcome.target_sets[key]["owner"].times
+    return outcome.targets[key]["owner"].times
+
+
+def render_videos(state: RunState, progress: Progress) -> None:
+    """The top-down and camera MP4s of the video policy's run."""
+    plan = state.plan
+    name = plan.video_policy()
+    outcome = state.outcomes.get(name)
+    if outcome is None:
+        state.notes.append(f"video skipped: policy {name!r} did not finish")
+        return
+    try:
+        from robotarium_experiments import video
+    except ImportError as error:
+        state.notes.append(f"video skipped: robotarium_experiments.video unavailable ({error})")
+        progress.note(state.notes[-1])
+        return
+    out = plan.scenario.outputs
+    domain = plan.settings.domain.as_tuple()
+    positions, headings = outcome.run.positions, outcome.headings
+    jobs: list[tuple[str, str, Callable[[Path, Callable[..., Any]], dict[str, Any]]]] = [
+        (
+            f"video_topdown_{name}.mp4",
+            "write_topdown_video",
+            lambda path, f: {
+                "frames": int(
+                    f(
+                        path,
+                        positions,
+                        headings,
+                        plan.speeds,
+                        plan.settings.density,
+                        domain,
+                        kind=outcome.kind,
+                        weights=outcome.cell_weights,
+                        fps=out.video_fps,
+                        every=out.video_every,
+                    )
+                ),
+                "view": "topdown",
+            },
+        ),
+        (
+            f"video_camera_{name}.mp4",
+            "write_camera_video",
+            lambda path, f: dict(
+                zip(
+                    ("frames", "renderer"),
+                    f(
+                        path,
+                        positions,
+                        headings,
+                        domain,
+                        fps=out.video_fps,
+                        every=out.video_every,
+                        renderer=out.camera_renderer,
+                    ),
+                    strict=True,
+                ),
+                view="camera",
+            ),
+        ),
+    ]
+    single = outcome.responses.get("single")
+    spec = plan.scenario.response
+    if single is not None and spec is not None:
+        found = response_video_window(single.result, spec.dwell)
+        if found is None:
+            state.notes.append("video_response skipped: no event was captured")
+        else:
+            event, window = found
+            jobs.append(
+                (
+                    f"video_response_{name}.mp4",
+                    "write_response_video",
+                    lambda path, f: {
+                        "frames": int(
+                            f(
+                                path,
+                                single.result,
+                                domain,
+                                window=window,
+                                highlight=event,
+                                density=plan.settings.density,
+                                fps=out.video_fps,
+                                every=out.video_every,
+                            )
+                        ),
+                        "view": "response",
+                        "mode": "single",
+                        "event": event,
+                        "window": list(window),
+                    },
+                )
+            )
+    elif spec is not None:
+        state.notes.append(f"video_response skipped: {name!r} has no single-event response run")
+    for filename, function, call in jobs:
+        render = getattr(video, function, None)
+        if render is None:
+            state.notes.append(f"{filename} skipped: video.{function} is not implemented")
+            continue
+        try:
+            with atomic_path(state.directory / filename) as tmp:
+                info = call(tmp, render)
+        except Exception as error:
+            state.failures.append(f"{filename} failed: {type(error).__name__}: {error}")
+            progress.note(state.failures[-1])
+            continue
+        state.videos.append({"file": filename, "policy": name, **info})
+        progress.note(f"video: {filename} ({info['frames']} frames)")
