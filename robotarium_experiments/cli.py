@@ -210,11 +210,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from robotarium_experiments.sweep import SweepError, expand, load_sweep, run_sweep
-    from robotarium_experiments.sweep.execute import (
-        SchedulerError,
-        SchedulerLost,
-        SweepDirectoryError,
-    )
+    from robotarium_experiments.sweep.cluster import SchedulerError, SchedulerLost
+    from robotarium_experiments.sweep.directory import SweepDirectoryError
 
     given = [args.scheduler is not None, args.workers is not None, args.serial]
     if sum(given) > 1:

@@ -13,7 +13,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
-from robotarium_experiments.sweep.execute import TMP_PREFIX
+from robotarium_experiments.sweep.directory import TMP_PREFIX
 from robotarium_experiments.sweep.stats import policy_times
 
 REPO = Path(__file__).resolve().parents[1]

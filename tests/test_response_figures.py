@@ -249,7 +249,7 @@ def test_default_window(monkeypatch: pytest.MonkeyPatch, result: ResponseResult)
     last = result.steps
     assert response_steps(result) == range(0, last + 1, 2)
     assert response_steps(result, every=5) == range(0, last + 1, 5)
-    monkeypatch.setattr(video, "RESPONSE_MAX_FRAMES", 50)
+    monkeypatch.setattr(video.response, "RESPONSE_MAX_FRAMES", 50)
     assert response_steps(result, every=2) == range(0, 100, 2)  # the first 50 frames
     j = 1  # appears at 1 s, reached at about 4 s
     s = event_steps(result)

@@ -21,7 +21,7 @@ from robotarium_experiments.sweep import (
     run_sweep,
     summarize,
 )
-from robotarium_experiments.sweep.execute import done_ids
+from robotarium_experiments.sweep.directory import done_ids
 from robotarium_experiments.sweep.stats import mean_ci, policy_times, winners
 
 REPO = Path(__file__).resolve().parents[1]

@@ -21,7 +21,8 @@ from sweep_helpers import BIN, SWEEP, dask_cluster, finished_runs, stop, times, 
 
 from robotarium_experiments.cli import main
 from robotarium_experiments.sweep import expand, load_sweep, run_sweep
-from robotarium_experiments.sweep.execute import TMP_PREFIX, SchedulerError
+from robotarium_experiments.sweep.cluster import SchedulerError
+from robotarium_experiments.sweep.directory import TMP_PREFIX
 
 #: Worker preload: runs named in SWEEP_TEST_KILL SIGKILL their worker process, runs named in
 #: SWEEP_TEST_RECURSE recurse without end (a RecursionError, whose traceback cannot be

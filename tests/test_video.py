@@ -262,7 +262,7 @@ def test_egl_missing_falls_back_to_tiny_with_a_warning(
 def test_no_egl_plugin_falls_back(
     tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(video, "_egl_plugin_path", lambda: None)
+    monkeypatch.setattr(video.egl, "_egl_plugin_path", lambda: None)
     assert egl_status() == (False, "this pybullet has no eglRenderer plugin")
     with pytest.warns(RuntimeWarning, match="renderer='auto'.*no eglRenderer plugin"):
         n, used = write_camera_video(
@@ -278,7 +278,7 @@ def test_tiny_renderer_asks_nothing_of_egl(
     def fail() -> tuple[bool, str]:
         raise AssertionError("renderer='tiny' must not probe EGL")
 
-    monkeypatch.setattr(video, "egl_status", fail)
+    monkeypatch.setattr(video.camera, "egl_status", fail)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         n, used = write_camera_video(

@@ -1,24 +1,15 @@
 """Running a sweep: one task per variant on dask.distributed (or in-process), results written
 atomically on the client as they arrive, and a restarted sweep skipping what is done.
 
-Layout of a sweep directory::
-
-    sweep.yaml              the sweep file as given
-    variants.json           every variant: id, overrides, validation error
-    runs/<variant-id>/      one complete run (results.json, scenario.yaml, ...); present = done
-    failures/<variant-id>.json   {variant, overrides, error, traceback} of a failed variant
-    summary.md, summary.csv, summary.png, runs.csv   the statistics (`stats.write_summary`)
-
-A run is written into ``runs/.tmp-<id>-<pid>/`` and renamed into place when every file is on
-disk, so a crash leaves either the whole run or a temporary directory that the next start
-removes. Failed variants are tried again when the sweep is started again.
+The sweep directory (layout, atomic runs, resume) is `directory`'s; the Dask connection is
+`cluster`'s.
 
 What survives what:
 
-- A directory that holds another sweep (variants that are not this sweep's) is refused before
-  anything is written (`check_directory`); the same sweep, or one that only adds variants,
-  resumes. The Dask scheduler is connected to (or the local cluster started) before the
-  directory is created, so a wrong ``scheduler`` leaves nothing behind.
+- A directory that holds another sweep is refused before anything is written
+  (`directory.check_directory`); the same sweep, or one that only adds variants, resumes. The
+  Dask scheduler is connected to (or the local cluster started) before the directory is
+  created, so a wrong ``scheduler`` leaves nothing behind.
 - A worker that dies (killed, out of memory, a crash in native code) loses its tasks; the
   scheduler runs them again on another worker or on the one its nanny restarts. A task that
   was on ``distributed.scheduler.allowed-failures`` + 1 (default 4) dying workers ends as
@@ -31,10 +22,7 @@ What survives what:
 
 from __future__ import annotations
 
-import json
-import logging
 import os
-import shutil
 import socket
 import sys
 import tempfile
@@ -47,58 +35,22 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
-from robotarium_experiments.outputs import atomic_write_json, atomic_write_text, to_jsonable
+from robotarium_experiments.sweep.cluster import SCHEDULER_TIMEOUT, SchedulerLost, open_client
+from robotarium_experiments.sweep.directory import (
+    check_directory,
+    done_ids,
+    prepare_directory,
+    record_failure,
+    store_run,
+)
 from robotarium_experiments.sweep.expand import Variant
 from robotarium_experiments.sweep.schema import SweepSpec
 
 EXIT_OK = 0
 EXIT_FAILURES = 1
 EXIT_INTERRUPTED = 130
-TMP_PREFIX = ".tmp-"
 #: Dask key prefix of the run tasks (`dask.utils.key_split` of every key gives it).
 TASK_PREFIX = "sweep-run"
-#: Seconds to wait for a given Dask scheduler to answer before giving up.
-SCHEDULER_TIMEOUT = 5.0
-#: What a sweep directory holds (besides the temporary files of interrupted writes).
-SWEEP_ENTRIES = frozenset(
-    {"sweep.yaml", "variants.json", "runs", "failures"}
-    | {"summary.md", "summary.csv", "summary.png", "runs.csv"}
-)
-
-
-class SweepDirectoryError(ValueError):
-    """A sweep directory that holds something other than (a start of) this sweep.
-
-    Attributes
-    ----------
-    directory : the directory.
-    reason : what it holds, e.g. ``holds runs of another sweep (...)``.
-    """
-
-    def __init__(self, directory: Path, reason: str) -> None:
-        self.directory = directory
-        self.reason = reason
-        super().__init__(f"{directory} {reason}; choose another directory or remove it")
-
-
-class SchedulerError(ConnectionError):
-    """The Dask scheduler given could not be reached.
-
-    Attributes
-    ----------
-    address : the scheduler address as given.
-    reason : what went wrong, one line.
-    """
-
-    def __init__(self, address: str, reason: str) -> None:
-        self.address = address
-        self.reason = reason
-        super().__init__(f"scheduler {address}: {reason}")
-
-
-class SchedulerLost(SchedulerError):
-    """The connection to the Dask scheduler was lost part way through a sweep (its pending
-    tasks were cancelled); the runs that finished are kept."""
 
 
 class RunFailed(RuntimeError):
@@ -219,202 +171,6 @@ def _run_variant(data: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-# -- the sweep directory ----------------------------------------------------------------------
-
-
-def runs_dir(directory: str | Path) -> Path:
-    return Path(directory) / "runs"
-
-
-def failures_dir(directory: str | Path) -> Path:
-    return Path(directory) / "failures"
-
-
-def done_ids(directory: str | Path) -> set[str]:
-    """Ids of the runs present (complete) in a sweep directory."""
-    d = runs_dir(directory)
-    if not d.is_dir():
-        return set()
-    return {p.name for p in d.iterdir() if p.is_dir() and not p.name.startswith(TMP_PREFIX)}
-
-
-def _fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def store_run(directory: str | Path, variant_id: str, files: dict[str, bytes]) -> Path:
-    """Write a run's files into ``runs/<variant_id>/`` atomically: all of them or none.
-
-    Raises FileExistsError if the run is already there.
-    """
-    runs = runs_dir(directory)
-    runs.mkdir(parents=True, exist_ok=True)
-    final = runs / variant_id
-    if final.exists():
-        raise FileExistsError(f"run {variant_id} is already in {runs}")
-    tmp = runs / f"{TMP_PREFIX}{variant_id}-{os.getpid()}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    for name, data in files.items():
-        path = tmp / name
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-    _fsync_dir(tmp)
-    os.rename(tmp, final)
-    _fsync_dir(runs)
-    stale = failures_dir(directory) / f"{variant_id}.json"
-    stale.unlink(missing_ok=True)
-    return final
-
-
-def record_failure(directory: str | Path, variant: Variant, error: str, trace: str = "") -> Path:
-    """Write ``failures/<id>.json`` with the variant, its overrides, the error and traceback."""
-    return atomic_write_json(
-        failures_dir(directory) / f"{variant.id}.json",
-        {
-            "variant": variant.id,
-            "overrides": variant.overrides,
-            "error": error,
-            "traceback": trace,
-        },
-    )
-
-
-def _interrupted_write(name: str) -> bool:
-    """A temporary file of `outputs.atomic_path` (``.<stem>.tmp-<pid>-<hex><suffix>``)."""
-    return name.startswith(".") and ".tmp-" in name
-
-
-def _plain(value: Any) -> Any:
-    """``value`` as it reads back from JSON, for comparing with variants.json."""
-    return json.loads(json.dumps(to_jsonable(value)))
-
-
-def check_directory(
-    directory: str | Path, variants: Sequence[Variant], sweep_text: str | None = None
-) -> list[str]:
-    """Check, writing nothing, that ``directory`` is missing, empty, or holds this sweep.
-
-    It holds this sweep when every variant its variants.json lists, and every run under
-    runs/, is one of ``variants`` with the same overrides; ``variants`` may add more (more
-    seeds, say). sweep.yaml may differ (a comment, or an added seed).
-
-    Returns
-    -------
-    notes : for the progress log, e.g. that sweep.yaml changed but every run stays valid.
-
-    Raises
-    ------
-    SweepDirectoryError
-        The directory holds another sweep, files that are not a sweep's, or an unreadable
-        variants.json; or it is not a directory.
-    """
-    d = Path(directory)
-    if not d.exists():
-        return []
-    if not d.is_dir():
-        raise SweepDirectoryError(d, "exists and is not a directory")
-    entries = sorted(p.name for p in d.iterdir() if not _interrupted_write(p.name))
-    if not entries:
-        return []
-    ours = {v.id: _plain(v.overrides) for v in variants}
-    listed: dict[str, Any] = {}
-    if (d / "variants.json").is_file():
-        try:
-            saved = json.loads((d / "variants.json").read_text(encoding="utf-8"))
-            listed = {str(entry["id"]): entry.get("overrides", {}) for entry in saved}
-        except (OSError, ValueError, TypeError, KeyError, AttributeError) as error:
-            raise SweepDirectoryError(
-                d, f"holds a variants.json that cannot be read ({type(error).__name__}: {error})"
-            ) from None
-    else:
-        strangers = [name for name in entries if name not in SWEEP_ENTRIES]
-        if strangers:
-            more = f" and {len(strangers) - 1} more" if len(strangers) > 1 else ""
-            raise SweepDirectoryError(
-                d, f"is not empty and holds no sweep (no variants.json; {strangers[0]!r}{more})"
-            )
-    done = done_ids(d)
-    foreign = [i for i in listed if i not in ours]
-    changed = [i for i in listed if i in ours and _plain(listed[i]) != ours[i]]
-    stray = sorted(done - ours.keys() - set(foreign))
-    yaml_path = d / "sweep.yaml"
-    yaml_differs = (
-        sweep_text is not None
-        and yaml_path.is_file()
-        and yaml_path.read_text(encoding="utf-8") != sweep_text
-    )
-    if foreign or changed or stray:
-        parts = ["sweep.yaml differs"] if yaml_differs else []
-        if foreign:
-            n_done = sum(i in done for i in foreign)
-            parts.append(
-                f"{len(foreign)} of its {len(listed)} variants are not in this sweep "
-                f"({n_done} of them done), e.g. {foreign[0]}"
-            )
-        if changed:
-            i = changed[0]
-            parts.append(
-                f"{len(changed)} variants have other overrides, e.g. {i}: {listed[i]} there, "
-                f"{ours[i]} here"
-            )
-        if stray:
-            parts.append(
-                f"runs/ holds {len(stray)} runs of variants that are not in this sweep, "
-                f"e.g. {stray[0]}"
-            )
-        theirs = done & {*foreign, *changed, *stray}
-        what = "runs of another sweep" if theirs else "another sweep"
-        raise SweepDirectoryError(d, f"holds {what} ({'; '.join(parts)})")
-    notes = []
-    if yaml_differs:
-        notes.append(
-            "sweep.yaml differs from the one saved there, but every variant it lists is one "
-            "of this sweep: its runs are kept"
-        )
-    added = len(ours.keys() - listed.keys())
-    if listed and added:
-        notes.append(f"{added} variants are new since the last start")
-    return notes
-
-
-def prepare_directory(
-    directory: str | Path, variants: Sequence[Variant], sweep_text: str | None = None
-) -> list[Path]:
-    """Create the sweep directory (or reopen it), remove what interrupted writes left
-    (temporary runs and files), and write sweep.yaml and variants.json.
-
-    Returns the paths removed.
-    """
-    d = Path(directory)
-    runs_dir(d).mkdir(parents=True, exist_ok=True)
-    failures_dir(d).mkdir(parents=True, exist_ok=True)
-    removed = []
-    for p in runs_dir(d).iterdir():
-        if p.name.startswith(TMP_PREFIX):
-            shutil.rmtree(p, ignore_errors=True)
-            removed.append(p)
-    for folder in (d, failures_dir(d)):
-        for p in folder.iterdir():
-            if _interrupted_write(p.name) and p.is_file():
-                p.unlink(missing_ok=True)
-                removed.append(p)
-    if sweep_text is not None:
-        atomic_write_text(d / "sweep.yaml", sweep_text)
-    atomic_write_json(
-        d / "variants.json",
-        [{"id": v.id, "overrides": v.overrides, "error": v.error} for v in variants],
-    )
-    return removed
-
-
 # -- running ----------------------------------------------------------------------------------
 
 
@@ -427,74 +183,6 @@ class _Log:
         if not self.quiet:
             self.stream.write(f"sweep: {text}\n")
             self.stream.flush()
-
-
-#: Dask settings of the local cluster (measured with benchmarks/sweep.py: a task
-#: ran 9 % slower in a default worker than in a plain process, 3 % with these). The worker's
-#: statistical profiler samples the running thread every 10 ms, taking the GIL each time; the
-#: nanny's MALLOC_TRIM_THRESHOLD_ turns off glibc's adaptive mmap threshold, so every large
-#: numpy temporary is mapped and faulted in afresh. The BLAS thread caps stay.
-#: The scheduler sends a worker its next run only when it is free (saturation 1.0, not 1.1
-#: which keeps one queued per worker): with runs of equal length a queued run could leave the
-#: other worker idle for a whole run at the tail.
-LOCAL_WORKER_CONFIG = {
-    "distributed.worker.profile.enabled": False,
-    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
-    "distributed.scheduler.worker-saturation": 1.0,
-}
-
-
-def _open_client(scheduler: str | None, workers: int | None, timeout: float) -> tuple[Any, Any]:
-    """A client of the scheduler at ``scheduler``, or of a new LocalCluster of ``workers``
-    processes (with all of them up); ``(client, cluster or None)``.
-
-    Raises SchedulerError if ``scheduler`` does not answer within ``timeout`` seconds or is
-    not an address.
-    """
-    import dask
-    from distributed import Client, LocalCluster
-
-    if scheduler is not None:
-        reason = None
-        try:
-            client = Client(scheduler, timeout=timeout)
-        except OSError as error:  # refused, unreachable, no answer: all end as a timeout
-            reason = f"no Dask scheduler answered within {timeout:g} s"
-            if "Timed out trying to connect" not in str(error):
-                reason += f" ({type(error).__name__}: {_first_line(error)})"
-        except (ValueError, TypeError) as error:  # not an address: scheme, port
-            reason = f"not a scheduler address ({_first_line(error)})"
-        if reason is not None:
-            # Raised outside the except clause, so that the failed Client is not kept alive
-            # by the exception's context.
-            raise SchedulerError(scheduler, reason)
-        return client, None
-    n = workers or os.cpu_count() or 1
-    # The nannies copy the configuration when they are created, so restarted workers keep it.
-    with dask.config.set(LOCAL_WORKER_CONFIG):
-        cluster = LocalCluster(
-            n_workers=n,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            # No dashboard; the scheduler's small HTTP server on a free port, not 8787, so that
-            # several sweeps (or a test beside a sweep) can run at once.
-            scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
-            silence_logs=logging.ERROR,
-        )
-    try:
-        client = Client(cluster)
-        client.wait_for_workers(n, timeout=120)
-    except BaseException:
-        cluster.close()
-        raise
-    return client, cluster
-
-
-def _first_line(error: BaseException) -> str:
-    text = str(error).strip()
-    return text.splitlines()[0] if text else type(error).__name__
 
 
 def run_sweep(
@@ -543,7 +231,7 @@ def run_sweep(
     client = cluster = None
     if not serial and any(v.id not in done and v.error is None for v in variants):
         opened = time.perf_counter()
-        client, cluster = _open_client(scheduler, workers, connect_timeout)
+        client, cluster = open_client(scheduler, workers, connect_timeout)
         report.startup_seconds = time.perf_counter() - opened
     try:
         removed = prepare_directory(d, variants, sweep_text)
