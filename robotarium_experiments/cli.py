@@ -130,12 +130,20 @@ def _summary(plan: Plan) -> str:
     parts = [f"{t.sets_of_100} x 100"] if t.sets_of_100 else []
     parts += [f"{c:,}" for c in t.counts]
     rows, cols = sc.partition.resolution
-    return (
+    text = (
         f"{sc.run_name}: {plan.number_of_robots} robots, speeds {plan.speeds.min():.4g}-"
         f"{plan.speeds.max():.4g} m/s; {', '.join(sc.policies.names)} on {sc.backend.kind}; "
         f"{sc.partition.method} cells {rows} x {cols}; stop at {sc.stop.tolerance:g} m or "
         f"{sc.stop.max_steps} steps; targets {' + '.join(parts)}"
     )
+    r = sc.response
+    if r is None:
+        return text
+    runs = [
+        f"{r.events} single events" if m == "single" else f"{r.stream_events} at {r.rate:g}/s"
+        for m in r.modes
+    ]
+    return f"{text}; response on {r.backend}: {' + '.join(runs)}, {r.rule} rule"
 
 
 def _validate(args: argparse.Namespace) -> int:

@@ -232,6 +232,10 @@ def test_validate_prints_a_summary_and_the_resolved_file(capsys) -> None:
     assert main(["validate", str(SCENARIOS / "paper.yaml"), "--set", "seed=7", "--print"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("name: paper\n") and "\nseed: 7\n" in out
+    args = ["validate", str(SCENARIOS / "paper_response.yaml"), "--set", "response.rate=0.25"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "; response on pybullet: 200 single events + 100 at 0.25/s, owner rule)" in out
 
 
 def test_ctrl_c_exits_130_and_keeps_finished(tmp_path: Path, monkeypatch, capsys) -> None:
