@@ -15,7 +15,8 @@ arena, so an event closer to a wall than about that may be out of reach: the res
 gives up after ``give_up`` and the event is marked ``abandoned`` (never silently lost).
 
 Robot states: *idle* (holding its station), *travelling* (to an event), *dwelling* (servicing
-it for ``dwell`` seconds), *returning* (to its station). Idle and returning robots are free.
+it for ``dwell`` seconds), *returning* (to its station, also when pushed off it while idle).
+Idle and returning robots are free (a returning one not while on a deadlock detour, below).
 Dispatch, at every control step, takes the waiting events first in, first out:
 
 * ``rule="owner"``: the owner of the event's cell in the partition ``(kind, weights)`` of the
@@ -27,6 +28,25 @@ Dispatch, at every control step, takes the waiting events first in, first out:
 With no free robot the event waits; ``waiting`` (dispatch minus arrival) is kept apart from
 the travel time. ``arrival_times=None`` is single-event mode: each event appears only once the
 previous one is served and every robot is idle on its station.
+
+Deadlocks. A barrier certificate only removes the part of a command that would break a
+constraint; when a mover's goal lies straight behind another robot (one holding its station
+on the line, or a mover coming the other way), the blocked direction is the whole command and
+the two sit head-on for ever, the mover creeping at a fraction of its speed (a known
+equilibrium of barrier-certified navigation: the QP is collinear and has no sideways term).
+Such a robot stayed *travelling* until ``give_up``, or *returning* (free) and was sent event
+after event it then abandoned. The standard remedy is used: a mover (travelling or returning,
+farther than ``capture_radius`` / `STATION_TOLERANCE` from its goal) that in `STALL_TIME`
+came nearer its goal by less than `STALL_FRACTION` of what its speed allows (the certified
+motion as driven, so a head-on creep and a mover shoving a pushed station-holder both count)
+takes a detour by the right-hand rule: for ``DETOUR_REACH / v_i + DETOUR_SLACK`` seconds it
+aims at the point `DETOUR_REACH` away, `DETOUR_ANGLE` to the right of its goal's direction
+(`detour_point`; kept inside the walls by a margin the walls' barrier never acts in, to the
+left if a wall leaves no room on the right), then heads for its goal again. Two robots meeting
+head-on both turn right and pass each other; a robot holding its station is passed on its
+left. No randomness: seeded runs stay bit-identical. A returning robot on a detour is not
+free (it is not sent events while it cannot reach anything). ``ResponseResult.detours`` and
+``return_detours`` count the steps spent on detours.
 """
 
 from __future__ import annotations
@@ -66,7 +86,7 @@ DEFAULT_CAPTURE_RADIUS = 0.05
 #: Default service time at an event, s.
 DEFAULT_DWELL = 1.0
 #: A returning robot this close to its station (m) is idle again; an idle one pushed farther
-#: than this drives back.
+#: than this is returning again and drives back.
 STATION_TOLERANCE = 0.02
 #: Heading error (rad) beyond which the robot turns in place instead of driving.
 DEFAULT_DRIVE_ANGLE = math.pi / 8
@@ -76,6 +96,22 @@ DEFAULT_TURN_GAIN = 4.0
 DEFAULT_GIVE_UP = (3.0, 10.0)
 #: Speed gain near a station (holding), 1/s.
 HOLD_GAIN = 2.0
+#: A mover is stalled when, over a window of `STALL_TIME`, it came nearer its goal by less
+#: than this fraction of ``min(v_i STALL_TIME, distance left)`` (head-on, the certificate lets
+#: it creep at a few percent; a turn in place (at most 0.86 s) still leaves over half).
+STALL_FRACTION = 0.25
+#: The stall window, s: longer than the barrier's slowing while two robots pass each other,
+#: short against the travel times (seconds to tens of seconds).
+STALL_TIME = 2.0
+#: Detour heading: this far right of the goal's direction, rad (steep enough to leave the line
+#: of the blocker, shallow enough to keep most of the progress).
+DETOUR_ANGLE = math.pi / 3
+#: Distance of the detour point, m: about one safety diameter of the projected points
+#: (2 x 0.085 m), so the robot gets beside the blocker, not just off the line.
+DETOUR_REACH = 0.25
+#: Extra detour time on top of ``DETOUR_REACH / v_i``, s: the turn in place towards the detour
+#: point (at most pi / 3.64 rad/s) and the wheel spin-up.
+DETOUR_SLACK = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,9 +144,14 @@ class ResponseResult:
     speeds : (N,) top speeds used, m/s.
     poses : (steps + 1, 3, N) every pose read.
     steps, dt : control steps taken and their length, s.
-    completed : True when every event was served and every robot is idle again.
+    completed : True when every event was served and every robot is idle on its station again.
     safety : the testbed's `SafetyReport` at the end.
     barrier_failures : certificate calls that braked.
+    capture_radius : the capture radius used, m.
+    abandon_times : (M,) when the responder gave up, s (NaN if it did not).
+    detours : (M,) steps the responder spent on a deadlock detour while travelling to the event
+        (see the module docstring).
+    return_detours : steps spent on detours while returning to a station (all robots).
     """
 
     events: FloatArray
@@ -138,6 +179,10 @@ class ResponseResult:
     completed: bool
     safety: SafetyReport
     barrier_failures: int
+    capture_radius: float
+    abandon_times: FloatArray
+    detours: IntArray
+    return_detours: int
 
     @property
     def captured(self) -> NDArray[np.bool_]:
@@ -177,7 +222,7 @@ class ResponseResult:
         ``turn_angle`` and ``"ahead"`` below ``turn_angle / 2``; ``"barrier"`` the barrier
         changed the responder's command in more than ``barrier_steps`` steps and
         ``"clear"`` in none; ``"wall"`` the event within ``wall_distance`` of a wall;
-        ``"all"``.
+        ``"detour"`` the responder took a deadlock detour on its way; ``"all"``.
         """
         r = self.ratios
         groups = {
@@ -187,6 +232,7 @@ class ResponseResult:
             "clear": self.barrier_steps == 0,
             "barrier": self.barrier_steps > barrier_steps,
             "wall": self.wall_distance < wall_distance,
+            "detour": self.detours > 0,
         }
         return {name: summarize(r[mask]) for name, mask in groups.items()}
 
@@ -257,6 +303,41 @@ def go_to_point(
         s = np.where(d < slow_radius, np.minimum(speeds, HOLD_GAIN * d), speeds)
     v = np.where(np.abs(e) > drive_angle, 0.0, s * np.cos(e))
     return np.vstack((v, w))
+
+
+def detour_point(
+    position: FloatArray,
+    goal: FloatArray,
+    bounds: FloatArray,
+    margin: float,
+    *,
+    angle: float = DETOUR_ANGLE,
+    reach: float = DETOUR_REACH,
+) -> FloatArray:
+    """The right-hand-rule detour point ``(2,)`` of a robot at ``position`` ``(2,)`` blocked on
+    its way to ``goal`` ``(2,)``.
+
+    ``reach`` metres from ``position`` in the goal's direction turned ``angle`` clockwise,
+    clipped to the walls ``bounds`` ``[xmin, xmax, ymin, ymax]`` moved ``margin`` inwards. If
+    clipping leaves less than half its sideways offset ``reach sin(angle)`` (a wall on the
+    right), the mirror point on the left is taken instead (or, both cut, the one farther off
+    the line).
+    """
+    d = goal - position
+    base = math.atan2(d[1], d[0])
+    lo = np.array([bounds[0] + margin, bounds[2] + margin])
+    hi = np.array([bounds[1] - margin, bounds[3] - margin])
+    points, offsets = [], []
+    for side in (-1.0, 1.0):  # right first, then left
+        a = base + side * angle
+        point = np.clip(position + reach * np.array([math.cos(a), math.sin(a)]), lo, hi)
+        e = point - position
+        offset = side * (math.cos(base) * e[1] - math.sin(base) * e[0])  # off the line, m
+        if offset >= 0.5 * reach * math.sin(angle):
+            return point
+        points.append(point)
+        offsets.append(offset)
+    return points[int(np.argmax(offsets))]
 
 
 def _check_inputs(
@@ -400,6 +481,9 @@ def run_response(
     barrier_steps = np.zeros(m, dtype=np.intp)
     abandoned = np.zeros(m, dtype=bool)
     clearance = np.full(m, np.inf)
+    abandon_times = nan.copy()
+    detours = np.zeros(m, dtype=np.intp)
+    return_detours = 0
     gaps = [q[:, 0] - bounds[0], bounds[1] - q[:, 0], q[:, 1] - bounds[2], bounds[3] - q[:, 1]]
     wall = np.min(np.abs(np.stack(gaps)), axis=0)
 
@@ -414,6 +498,15 @@ def run_response(
     steps = 0
     ids = np.arange(n)
     max_steps = math.ceil(max_time / TIME_STEP)
+    window_start = np.full(n, -1, dtype=np.intp)  # step the stall window began (-1: none)
+    window_distance = np.zeros(n)  # distance to the goal then
+    detour_left = np.zeros(n, dtype=np.intp)  # steps left on a detour (0: none)
+    detour_goal = np.zeros((2, n))
+    stall_steps = round(STALL_TIME / TIME_STEP)
+    detour_steps = np.ceil((DETOUR_REACH / v + DETOUR_SLACK) / TIME_STEP).astype(np.intp)
+    # Where the walls' barrier (projected points (safety_radius + projection_distance) / 2
+    # inside) cannot stop a robot whose centre is heading there from any direction.
+    detour_margin = 0.5 * (safety_radius + projection_distance) + projection_distance
 
     robotarium = Robotarium(
         n,
@@ -446,20 +539,27 @@ def run_response(
                     state[i], dwell_end[i] = DWELL, t + dwell
                     served += 1
                 elif t - dispatch[j] > give_up[0] * predicted[j] + give_up[1]:
-                    abandoned[j] = True
+                    abandoned[j], abandon_times[j] = True, t
                     state[i], task[i] = RETURN, -1
                     served += 1
                 else:
                     continue
+                window_start[i], detour_left[i] = -1, 0  # a new goal: any detour is over
                 if on_event is not None:
                     on_event(served, m)
             for i in np.flatnonzero((state == DWELL) & (dwell_end <= t + 1e-12)):
                 state[i], task[i] = RETURN, -1
             dist_station = np.hypot(x[0] - station_xy[0], x[1] - station_xy[1])
-            state[(state == RETURN) & (dist_station <= STATION_TOLERANCE)] = IDLE
-            # Dispatch, first in first out.
+            home = (state == RETURN) & (dist_station <= STATION_TOLERANCE)
+            state[home] = IDLE
+            window_start[home], detour_left[home] = -1, 0
+            # An idle robot pushed off its station (by the barrier, for a passing robot) is
+            # returning: it may stall and detour like any mover, and the run is not over (nor
+            # the next single event released) until it is home.
+            state[(state == IDLE) & (dist_station > STATION_TOLERANCE)] = RETURN
+            # Dispatch, first in first out; a returning robot on a detour cannot reach anything.
             while queue:
-                free = np.flatnonzero((state == IDLE) | (state == RETURN))
+                free = np.flatnonzero((state == IDLE) | ((state == RETURN) & (detour_left == 0)))
                 if free.size == 0:
                     break
                 j = queue.popleft()
@@ -474,6 +574,7 @@ def run_response(
                 bearing = math.atan2(q[j, 1] - x[1, r], q[j, 0] - x[0, r]) - x[2, r]
                 heading[j] = abs((bearing + math.pi) % (2 * math.pi) - math.pi)
                 state[r], task[r] = TRAVEL, j
+                window_start[r], detour_left[r] = -1, 0
             done = next_event == m and not queue and served == m and np.all(state == IDLE)
             if done or steps >= max_steps:
                 break
@@ -481,7 +582,28 @@ def run_response(
             goals = station_xy.copy()
             on_task = state == TRAVEL
             goals[:, on_task] = q[task[on_task]].T
-            slow = np.where(on_task, 0.0, np.inf)  # travel at full speed; hold gently
+            on_detour = detour_left > 0
+            # Deadlocks: a mover far from its goal that made too little progress over the
+            # stall window starts a detour (right-hand rule) from here.
+            mover = (on_task | (state == RETURN)) & ~on_detour
+            left = np.hypot(goals[0] - x[0], goals[1] - x[1])
+            tolerance = np.where(on_task, capture_radius, STATION_TOLERANCE)
+            window_start[~mover] = -1
+            for i in np.flatnonzero(mover):
+                if window_start[i] < 0:
+                    window_start[i], window_distance[i] = steps, left[i]
+                elif steps - window_start[i] >= stall_steps:
+                    reach = min(v[i] * STALL_TIME, max(window_distance[i] - tolerance[i], 0.0))
+                    if window_distance[i] - left[i] < STALL_FRACTION * reach:
+                        aim = goals[:, i].copy()
+                        detour_goal[:, i] = detour_point(x[:2, i], aim, bounds, detour_margin)
+                        detour_left[i], window_start[i] = detour_steps[i], -1
+                    else:
+                        window_start[i], window_distance[i] = steps, left[i]
+            on_detour = detour_left > 0
+            goals[:, on_detour] = detour_goal[:, on_detour]
+            # Travel and detours at full speed; hold (and return) gently.
+            slow = np.where(on_task | on_detour, 0.0, np.inf)
             dxu = go_to_point(
                 x, goals, v, drive_angle=drive_angle, turn_gain=turn_gain, slow_radius=slow
             )
@@ -492,6 +614,13 @@ def run_response(
             point_speed = np.hypot(dxu[0], projection_distance * dxu[1])
             dxu *= MAX_LINEAR_VELOCITY / np.maximum(point_speed, MAX_LINEAR_VELOCITY)
             safe = barrier(dxu, x)
+            for i in np.flatnonzero(on_detour):
+                if state[i] == TRAVEL:
+                    detours[task[i]] += 1
+                else:
+                    return_detours += 1
+                near = math.hypot(*(detour_goal[:, i] - x[:2, i])) <= capture_radius
+                detour_left[i] = 0 if near else detour_left[i] - 1
             for i in np.flatnonzero(on_task):
                 j = task[i]
                 if np.max(np.abs(safe[:, i] - dxu[:, i])) > 1e-6:
@@ -532,4 +661,8 @@ def run_response(
         completed=bool(done),
         safety=report,
         barrier_failures=barrier.failures,
+        capture_radius=capture_radius,
+        abandon_times=abandon_times,
+        detours=detours,
+        return_detours=return_detours,
     )

@@ -11,6 +11,10 @@ from coverage_policies.domain import Domain
 from coverage_policies.policies import PAPER_DENSITY
 from coverage_policies.response import (
     DEFAULT_DRIVE_ANGLE,
+    DETOUR_ANGLE,
+    DETOUR_REACH,
+    STATION_TOLERANCE,
+    detour_point,
     poisson_arrivals,
     run_response,
     summarize,
@@ -233,3 +237,69 @@ def test_rate_and_rng_draw_the_poisson_stream() -> None:
         run_response(st, [0.2, 0.2], q, rate=0.5, backend="kinematic")
     with pytest.raises(ValueError, match="not both"):
         run_response(st, [0.2, 0.2], q, [0.0, 1.0], rate=0.5, rng=1, backend="kinematic")
+
+
+def _head_on(backend: str):
+    # A (fast, owner of the event by its weight) at one end of the line y = 0, B holding its
+    # station between A and the event: the certificate stops A head-on. Before the deadlock
+    # detour A crept against B until give_up (3 x 7 s + 10 s) and abandoned the event.
+    stations = np.array([[-1.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    return run_response(
+        stations,
+        [0.2, 0.2],
+        [[0.4, 0.0]],
+        kind="mw",
+        weights=[1.0, 0.01],
+        backend=backend,
+        dwell=0.2,
+        max_time=60.0,
+    )
+
+
+@pytest.mark.parametrize("backend", ["kinematic", "pybullet"])
+def test_head_on_deadlock_is_resolved_by_a_detour(backend: str) -> None:
+    r = _head_on(backend)
+    assert r.owners[0] == 0 and r.responders[0] == 0
+    assert r.captured[0] and not r.abandoned[0] and np.isnan(r.abandon_times[0])
+    assert r.predicted[0] == pytest.approx(1.4 / 0.2)
+    assert r.measured[0] < 3.0 * r.predicted[0] + 5.0
+    # It went round B on the way out and on the way back.
+    assert r.detours[0] > 0 and r.return_detours > 0
+    assert r.departures()["detour"]["count"] == 1
+    assert r.completed and r.capture_radius == 0.05
+    # Both robots home again (B was pushed aside), no contact.
+    end = r.poses[-1]
+    home = np.hypot(end[0] - r.stations[0], end[1] - r.stations[1])
+    assert np.all(home <= STATION_TOLERANCE)
+    assert r.safety.collisions == 0 and r.safety.body_contacts == 0
+    assert r.safety.boundary_violations == 0 and r.barrier_failures == 0
+
+
+def test_head_on_detour_repeats_bit_identically() -> None:
+    a, b = _head_on("pybullet"), _head_on("pybullet")
+    np.testing.assert_array_equal(a.poses, b.poses)
+    np.testing.assert_array_equal(a.detours, b.detours)
+    assert a.return_detours == b.return_detours
+
+
+def test_detour_point_turns_right_and_keeps_off_the_walls() -> None:
+    walls = np.array([-1.6, 1.6, -1.0, 1.0])
+    p = detour_point(np.array([0.0, 0.0]), np.array([1.0, 0.0]), walls, 0.135)
+    a = -DETOUR_ANGLE
+    np.testing.assert_allclose(p, [DETOUR_REACH * math.cos(a), DETOUR_REACH * math.sin(a)])
+    # Heading east along the bottom wall: no room on the right, so the detour is on the left.
+    q = detour_point(np.array([0.0, -0.8]), np.array([1.0, -0.8]), walls, 0.135)
+    np.testing.assert_allclose(q, [DETOUR_REACH * math.cos(a), -0.8 - DETOUR_REACH * math.sin(a)])
+    # Clipped inside the margin.
+    c = detour_point(np.array([1.4, 0.0]), np.array([1.4, -1.0]), walls, 0.135)
+    assert c[0] <= 1.6 - 0.135 + 1e-12
+
+
+def test_abandon_times_are_when_the_responder_gave_up() -> None:
+    st = np.array([[1.0], [0.0], [0.0]])
+    r = run_response(st, [0.2], [[1.58, 0.0]], backend="kinematic", dwell=0.2, give_up=(1.0, 2.0))
+    assert r.abandoned[0]
+    # Given up at the first step past predicted + 2 s of travel.
+    limit = r.dispatch_times[0] + r.predicted[0] + 2.0
+    assert limit < r.abandon_times[0] <= limit + 1.5 * TIME_STEP
+    assert r.detours.shape == (1,) and r.capture_radius == 0.05
