@@ -80,7 +80,8 @@ def response_line(name: str, mode: str, run: ResponseRun) -> str:
     how = "" if r.completed else f" (stopped at max_time {run.max_time:.0f} s)"
     return (
         f"response {name} {mode}: {int(r.captured.sum())}/{r.events.shape[0]} captured, "
-        f"{int(r.abandoned.sum())} abandoned, {int(r.handed_over.sum())} handed over; "
+        f"{int(r.abandoned.sum())} abandoned, {int(r.handed_over.sum())} handed over, "
+        f"{int((r.detours > 0).sum())} with a detour; "
         f"measured mean {summarize(r.measured)['mean']:.3f} s, predicted "
         f"{summarize(r.predicted)['mean']:.3f} s, ratio median "
         f"{summarize(r.ratios)['median']:.3f}; collisions {r.safety.collisions}{how}; "

@@ -46,6 +46,8 @@ RESPONSE_COUNTS: tuple[str, ...] = (
     "abandoned",
     "unserved",
     "served_by_non_owner",
+    "detoured",
+    "return_detour_steps",
     "steps",
     "barrier_failures",
 )
@@ -135,6 +137,8 @@ def response_entry(run: ResponseRun) -> dict[str, Any]:
         "abandoned": n_abandoned,
         "unserved": m - n_captured - n_abandoned,
         "served_by_non_owner": int(r.handed_over.sum()),
+        "detoured": int((r.detours > 0).sum()),
+        "return_detour_steps": int(r.return_detours),
         "measured": response_summary(r.measured),
         "predicted": response_summary(r.predicted),
         "predicted_from_station": response_summary(r.predicted_from_station),

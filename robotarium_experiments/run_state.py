@@ -236,6 +236,8 @@ RESPONSE_ARRAYS: tuple[str, ...] = (
     "barrier_steps",
     "min_clearance",
     "wall_distance",
+    "abandon_times",
+    "detours",
 )
 
 
@@ -244,7 +246,8 @@ def write_response(path: Path, state: RunState) -> None:
     (the same for every policy) and, for the stream, ``stream_arrivals`` (M,); per policy and
     mode ``<policy>_<mode>_<array>`` for each of `RESPONSE_ARRAYS` (M,), ``..._stations``
     (3, N), ``..._speeds`` (N,), ``..._poses`` (steps + 1, 3, N) float32 (every step), and
-    ``..._steps``, ``..._dt``, ``..._completed`` scalars."""
+    ``..._steps``, ``..._dt``, ``..._completed``, ``..._capture_radius``,
+    ``..._return_detours`` scalars."""
     events = state.response_events or {}
     arrays: dict[str, Any] = {
         "policies": np.array([n for n, o in state.outcomes.items() if o.responses], dtype=str),
@@ -265,6 +268,8 @@ def write_response(path: Path, state: RunState) -> None:
             arrays[f"{key}_steps"] = np.int64(r.steps)
             arrays[f"{key}_dt"] = np.float64(r.dt)
             arrays[f"{key}_completed"] = np.bool_(r.completed)
+            arrays[f"{key}_capture_radius"] = np.float64(r.capture_radius)
+            arrays[f"{key}_return_detours"] = np.int64(r.return_detours)
     atomic_write_npz(path, arrays)
 
 

@@ -184,13 +184,11 @@ def test_capture_radius_and_event_steps(result: ResponseResult) -> None:
                                result.capture_times[result.captured], atol=1e-9)  # fmt: skip
     assert np.all(s["release"] * result.dt >= np.asarray(ARRIVALS) - 1e-9)
     assert np.all((s["release"] - 1) * result.dt < np.asarray(ARRIVALS))
-    # The abandoned trip ends where its robot came closest to the event, before going home.
-    j, robot = WALL_EVENT, result.responders[WALL_EVENT]
+    # The abandoned trip ends when its robot gave up, before going home.
+    j = WALL_EVENT
     end = int(s["trip_end"][j])
     assert s["dispatch"][j] < end <= result.steps and s["capture"][j] == result.steps + 1
-    path = result.poses[s["dispatch"][j] :, :2, robot]
-    gaps = np.hypot(path[:, 0] - EVENTS[j, 0], path[:, 1] - EVENTS[j, 1])
-    assert gaps[end - 1 - s["dispatch"][j]] <= gaps.min() + 1e-3
+    assert end * result.dt == pytest.approx(result.abandon_times[j], abs=1e-9)
 
 
 def test_frames_show_events_appear_travel_and_go(result: ResponseResult) -> None:

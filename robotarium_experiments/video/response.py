@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
-from coverage_policies.response import DEFAULT_CAPTURE_RADIUS, ResponseResult
+from coverage_policies.response import ResponseResult
 from robotarium_experiments.video.checks import _check_int, _check_positive
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import TOPDOWN_SIZE, ArenaFrames, trail_indices
@@ -40,24 +40,15 @@ ABANDONED_COLOR = "#595959"
 
 
 def capture_radius_of(result: ResponseResult) -> float:
-    """The capture radius ``result`` was run with, m: ``(predicted - predicted_to_capture)``
-    times the responder's speed for events dispatched from farther away than it (the result
-    does not keep it); `DEFAULT_CAPTURE_RADIUS` when no event tells."""
-    r = result.responders
-    ok = (r >= 0) & np.isfinite(result.predicted) & (result.predicted_to_capture > 0)
-    if not ok.any():
-        return DEFAULT_CAPTURE_RADIUS
-    gap = (result.predicted[ok] - result.predicted_to_capture[ok]) * result.speeds[r[ok]]
-    return float(np.median(gap))
+    """The capture radius ``result`` was run with, m."""
+    return float(result.capture_radius)
 
 
 def event_steps(result: ResponseResult) -> dict[str, IntArray]:
     """Per event ``(M,)``, the logged steps (``T + 1`` when it never happens) at which it
     appears (``"release"``), a robot is sent (``"dispatch"``), it is reached (``"capture"``),
-    and its responder's trip ends (``"trip_end"``: the capture; for an abandoned event, the
-    responder's closest approach to it (within 1 mm) before its next dispatch, since the
-    result does not keep when the robot gave up; never for an event still on the way when the
-    run stopped)."""
+    and its responder's trip ends (``"trip_end"``: the capture, or for an abandoned event when
+    its responder gave up; never for an event still on the way when the run stopped)."""
     never = result.poses.shape[0]
     dt = result.dt
 
@@ -71,14 +62,7 @@ def event_steps(result: ResponseResult) -> dict[str, IntArray]:
     release = steps(result.arrival_times, lambda x: np.ceil(x - 1e-9))
     dispatch = steps(result.dispatch_times, np.round)
     capture = steps(result.capture_times, np.round)
-    trip_end = capture.copy()
-    for j in np.flatnonzero(result.abandoned & ~result.captured & (result.responders >= 0)):
-        robot = result.responders[j]
-        later = (result.responders == robot) & (dispatch > dispatch[j])
-        stop = int(dispatch[later].min()) if later.any() else never
-        path = result.poses[dispatch[j] : stop, :2, robot]
-        gap = np.hypot(path[:, 0] - result.events[j, 0], path[:, 1] - result.events[j, 1])
-        trip_end[j] = int(dispatch[j]) + int(np.argmax(gap <= gap.min() + 1e-3)) + 1
+    trip_end = np.minimum(capture, steps(result.abandon_times, np.round))
     return {"release": release, "dispatch": dispatch, "capture": capture, "trip_end": trip_end}
 
 
