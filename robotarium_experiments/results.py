@@ -249,6 +249,16 @@ def _check_stats(where: str, value: Any, problems: list[str]) -> None:
             problems.append(f"{where}.{rule}: needs median <= p95 <= worst")
 
 
+def _check_safety(where: str, safety: Any, problems: list[str]) -> None:
+    """A safety report: an object with integer counts >= 0."""
+    if not isinstance(safety, Mapping):
+        problems.append(f"{where}: must be an object")
+        return
+    for key in ("collisions", "boundary_violations", "steps"):
+        if not _is_int(safety.get(key)) or safety[key] < 0:
+            problems.append(f"{where}.{key}: must be an integer >= 0")
+
+
 def _check_summary(where: str, value: Any, problems: list[str], *, ratio: bool = False) -> None:
     if not isinstance(value, Mapping):
         problems.append(f"{where}: must be an object")
@@ -289,13 +299,7 @@ def _check_response_entry(where: str, value: Any, problems: list[str]) -> None:
     else:
         for group, stats in departures.items():
             _check_summary(f"{where}.departures.{group}", stats, problems)
-    safety = value.get("safety")
-    if not isinstance(safety, Mapping):
-        problems.append(f"{where}.safety: must be an object")
-    else:
-        for key in ("collisions", "boundary_violations", "steps"):
-            if not _is_int(safety.get(key)) or safety[key] < 0:
-                problems.append(f"{where}.safety.{key}: must be an integer >= 0")
+    _check_safety(f"{where}.safety", value.get("safety"), problems)
     if not isinstance(value.get("completed"), bool):
         problems.append(f"{where}.completed: must be true or false")
     for key in ("simulated_time_s", "max_time_s", "wall_time_s"):
@@ -431,13 +435,7 @@ def check_results(data: Any) -> list[str]:
                 f"{where}.cost_history_steps: must be increasing step numbers, one per cost, "
                 "ending at steps"
             )
-        safety = entry.get("safety")
-        if not isinstance(safety, Mapping):
-            problems.append(f"{where}.safety: must be an object")
-        else:
-            for key in ("collisions", "boundary_violations", "steps"):
-                if not _is_int(safety.get(key)) or safety[key] < 0:
-                    problems.append(f"{where}.safety.{key}: must be an integer >= 0")
+        _check_safety(f"{where}.safety", entry.get("safety"), problems)
         scored = entry.get("targets")
         if not isinstance(scored, Mapping):
             problems.append(f"{where}.targets: must be an object")
