@@ -265,7 +265,8 @@ def render_videos(state: RunState, progress: Progress) -> None:
                                 highlight=event,
                                 density=plan.settings.density,
                                 fps=out.video_fps,
-                                every=out.video_every,
+                                # Every step: a clip of seconds, at 30 fps in real time.
+                                every=1,
                             )
                         ),
                         "view": "response",

@@ -402,6 +402,9 @@ def test_response_figures_and_video(tiny_run) -> None:
     (item,) = [v for v in data["videos"] if v["view"] == "response"]
     assert item["file"] == "video_response_temporal.mp4" and item["policy"] == "temporal"
     assert item["frames"] > 0 and (d / item["file"]).stat().st_size > 0
+    # One frame per control step of the window (outputs.video_every is for the coverage runs).
+    t0, t1 = item["window"]
+    assert abs(item["frames"] - (t1 - t0) / 0.033) <= 2
     # The window is the typical single event's: release - 0.5 s to back at the station.
     entry = data["policies"]["temporal"]["response"]["single"]
     z = np.load(d / "response.npz")
