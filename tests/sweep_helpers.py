@@ -138,10 +138,22 @@ def dask_cluster(
                 worker, stdout=logs[1], stderr=subprocess.STDOUT, env=environ, cwd=directory
             )
         )
-        from distributed import Client
-
-        with Client(address, timeout="30s") as client:
-            client.wait_for_workers(workers, timeout=60)
+        # Wait for the workers from a child process: a Client made here needs its own IO-loop
+        # thread, which after many Clients in one test session once failed to start within
+        # distributed's 10 s (an AssertionError in LoopRunner) on the loaded CI machine.
+        ready = (
+            "import sys\n"
+            "from distributed import Client\n"
+            "with Client(sys.argv[1], timeout='30s') as client:\n"
+            "    client.wait_for_workers(int(sys.argv[2]), timeout=60)\n"
+        )
+        subprocess.run(
+            [sys.executable, "-c", ready, address, str(workers)],
+            check=True,
+            timeout=120,
+            env=environ,
+            cwd=directory,
+        )
         yield DaskCluster(address, *processes)
     finally:
         for process in reversed(processes):
