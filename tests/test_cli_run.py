@@ -29,6 +29,8 @@ SMALL = [
     "outputs.figures=false",
     "--quiet",
 ]
+#: SMALL with figures on.
+SMALL_WITH_FIGURES = SMALL[:6] + SMALL[8:]
 #: Per scenario: the backend for its small variant and any further overrides.
 VARIANTS = {
     "paper": ["--set", "backend.kind=kinematic"],
@@ -84,8 +86,7 @@ def test_paper_variant_with_figures(tmp_path: Path) -> None:
     from robotarium_experiments.figures import FIGURE_SIZE
 
     out = tmp_path / "run"
-    args = [a for a in SMALL if a != "outputs.figures=false"]
-    args = [a for i, a in enumerate(args) if not (a == "--set" and args[i + 1] == "--quiet")]
+    args = SMALL_WITH_FIGURES
     code = main(
         [
             "run",
@@ -273,8 +274,7 @@ def test_broken_figure_exit_1_and_the_rest_is_kept(tmp_path: Path, monkeypatch) 
 
     monkeypatch.setattr(figures, "figure_costs", broken)
     out = tmp_path / "run"
-    args = [a for a in SMALL if a != "outputs.figures=false"]
-    args = [a for i, a in enumerate(args) if not (a == "--set" and args[i + 1] == "--quiet")]
+    args = SMALL_WITH_FIGURES
     code = main(
         [
             "run",
