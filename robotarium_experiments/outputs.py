@@ -377,9 +377,11 @@ def render_tables(results: Mapping[str, Any]) -> str:
     temporal, the response table (when the run has response runs), and the same Tables I and
     II by the fastest-responder rule."""
     name = results.get("scenario", "scenario")
-    out = [
-        f"# Tables for run `{name}`",
-        "",
+    out = [f"# Tables for run `{name}`", ""]
+    warnings = results.get("warnings") or []
+    if warnings:
+        out += ["**Warnings**", ""] + [f"- {w}" for w in warnings] + [""]
+    out += [
         "Mean time to reach a target, seconds. **Owner rule** (the paper's metric): the robot "
         "whose cell of that controller's own partition holds the target goes at its maximum "
         "speed. *Paper* columns are the published Tables I and II.",

@@ -45,6 +45,14 @@ class Progress:
             self._open_line = False
         self._write(text, final=True)
 
+    def warn(self, text: str) -> None:
+        """A warning line, ``warning: text``; written even when ``quiet`` (it is not progress)."""
+        if self._open_line:
+            self.stream.write("\n")
+            self._open_line = False
+        self.stream.write(f"warning: {text}\n")
+        self.stream.flush()
+
     def policy(self, name: str, max_steps: int, tolerance: float) -> Callable[[PolicyStep], None]:
         """An observer for one policy's steps; call `finish` (or `note`) when it is done."""
         start = time.perf_counter()

@@ -39,6 +39,8 @@ class RunState:
     figures: list[str] = field(default_factory=list)
     videos: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: Warnings found while running (a controller that did not converge), after the plan's.
+    warnings: list[str] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
     status: str = "complete"
     stopped_during: str | None = None
@@ -120,7 +122,7 @@ def build_results(state: RunState) -> dict[str, Any]:
             "tables": ["tables.md", "table1.csv", "table2.csv"]
             + (["response.csv"] if sc.response is not None else []),
         },
-        "warnings": list(plan.warnings),
+        "warnings": list(plan.warnings) + list(state.warnings),
         "notes": list(state.notes) + list(state.failures),
     }
 

@@ -67,6 +67,20 @@ def _finish_line(name: str, o: PolicyOutcome) -> str:
     )
 
 
+def non_convergence_warning(name: str, o: PolicyOutcome) -> str | None:
+    """The warning for a policy that stopped at ``max_steps``, naming its largest distance to
+    its centroid (None when it converged)."""
+    run = o.run
+    if run.converged:
+        return None
+    gap = float(run.distances[-1].max())
+    return (
+        f"{name} did not converge: stopped at max_steps after {run.steps} steps with the "
+        f"largest centroid gap {gap:.4g} m (tolerance {run.tolerance:g} m); its formation "
+        "is scored as it stands"
+    )
+
+
 def _score_all(state: RunState, progress: Progress) -> None:
     plan = state.plan
     state.targets = draw_targets(plan)
@@ -153,7 +167,7 @@ def execute(
     )
     write_provenance("running")
     for warning in plan.warnings:
-        progress.note(f"warning: {warning}")
+        progress.warn(warning)
     phase = "policies"
     error: BaseException | None = None
     try:
@@ -163,6 +177,10 @@ def execute(
                 outcome = run_policy(plan, policy, observer)
             state.outcomes[policy.name] = outcome
             progress.finish(_finish_line(policy.name, outcome))
+            warning = non_convergence_warning(policy.name, outcome)
+            if warning is not None:
+                state.warnings.append(warning)
+                progress.warn(warning)
         phase = "targets"
         with timer.phase("targets"):
             _score_all(state, progress)

@@ -64,10 +64,18 @@ def test_small_variant_of_each_bundled_scenario_runs(
     )
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    assert captured.err == ""  # --quiet
     assert captured.out.strip() == str(out)
     data = load_results(out)
     assert data["scenario"] == name and data["status"] == "complete"
+    # --quiet leaves only the warnings: one per controller stopped at max_steps, the same in
+    # results.json.
+    unconverged = [n for n, e in data["policies"].items() if not e["converged"]]
+    lines = captured.err.splitlines()
+    assert [line.split()[1] for line in lines] == unconverged
+    assert all(line.startswith("warning: ") for line in lines)
+    assert [f"warning: {w}" for w in data["warnings"] if "did not converge" in w] == lines
+    tables = (out / "tables.md").read_text()
+    assert all(f"- {w}" in tables.split("## ")[0] for w in data["warnings"])  # at the top
     assert list(data["policies"]) == ["lloyd", "temporal", "power"]
     for entry in data["policies"].values():
         assert entry["steps"] <= 40
@@ -328,6 +336,7 @@ def test_full_paper_run(tmp_path: Path) -> None:
     out = tmp_path / "paper"
     assert main(["run", str(SCENARIOS / "paper.yaml"), "--out", str(out), "--quiet"]) == 0
     data = load_results(out)
+    assert data["warnings"] == []
     for name, entry in data["policies"].items():
         assert entry["converged"], name
         assert entry["safety"]["collisions"] == 0, name

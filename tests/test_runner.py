@@ -267,3 +267,17 @@ def test_missing_renderer_is_a_note_not_a_failure(tmp_path: Path, monkeypatch) -
     assert "figures/costs.png" not in data["figures"] and len(data["figures"]) == 6
     assert "costs.png skipped: figures.figure_costs is not implemented" in data["notes"]
     assert all((tmp_path / f).read_bytes() == b"png" for f in data["figures"])
+
+
+def test_non_convergence_warning_names_the_controller_and_its_gap() -> None:
+    from types import SimpleNamespace
+
+    from robotarium_experiments.runner import non_convergence_warning
+
+    distances = np.array([[0.5, 0.2], [0.012, 0.0301]])
+    stopped = SimpleNamespace(converged=False, steps=1, distances=distances, tolerance=0.005)
+    text = non_convergence_warning("power", SimpleNamespace(run=stopped))  # type: ignore[arg-type]
+    assert text is not None and text.startswith("power did not converge")
+    assert "largest centroid gap 0.0301 m (tolerance 0.005 m)" in text
+    converged = SimpleNamespace(converged=True, steps=1, distances=distances, tolerance=0.005)
+    assert non_convergence_warning("power", SimpleNamespace(run=converged)) is None  # type: ignore[arg-type]
