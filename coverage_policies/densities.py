@@ -119,15 +119,35 @@ class GaussianMixture:
         return float(self._norm.sum())
 
 
-def paper_density() -> GaussianMixture:
+#: How the paper's "Sigma = 0.3 I" in (23) is read (DESIGN.md 4(d)): as printed, a covariance;
+#: or as a standard deviation of 0.3 m (Sigma = 0.09 I), as when targets are drawn with
+#: ``normal(mu, 0.3)``.
+SIGMA_READINGS = ("covariance", "standard_deviation")
+
+#: The number printed in (23).
+PAPER_SIGMA = 0.3
+
+
+def paper_density(sigma_reading: str = "covariance") -> GaussianMixture:
     """Density (23) of the paper.
 
     ``phi(q) = 1/(4 pi sqrt|Sigma|) sum_{i=1,2} exp(-(q - mu_i)^T Sigma^-1 (q - mu_i) / 2)`` with
     mu = (0.8, 0.8), (-0.8, -0.8) and Sigma = 0.3 I. The prefactor is half that of a normalised
     Gaussian, so (23) is the equal-weight mixture (weights 0.5, 0.5) and integrates to 1 over
     the plane (a little less over the arena).
+
+    Parameters
+    ----------
+    sigma_reading : {"covariance", "standard_deviation"}
+        ``"covariance"``: Sigma = 0.3 I as printed; ``"standard_deviation"``: 0.3 m is the
+        standard deviation of each coordinate, Sigma = 0.09 I.
     """
-    cov = 0.3 * np.eye(2)
+    if sigma_reading not in SIGMA_READINGS:
+        raise ValueError(
+            f"sigma_reading must be one of {', '.join(SIGMA_READINGS)}, got {sigma_reading!r}"
+        )
+    variance = PAPER_SIGMA if sigma_reading == "covariance" else PAPER_SIGMA**2
+    cov = variance * np.eye(2)
     return GaussianMixture([0.5, 0.5], [[0.8, 0.8], [-0.8, -0.8]], [cov, cov])
 
 

@@ -43,7 +43,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from coverage_policies.densities import Density, as_density, paper_density
+from coverage_policies.densities import SIGMA_READINGS, Density, as_density, paper_density
 from coverage_policies.domain import PAPER_RESOLUTION, Domain, check_resolution
 from coverage_policies.partitions import grid_partitioner
 
@@ -64,9 +64,12 @@ PAPER_TOP_SPEED = 0.15
 #: about 0.076 m/s instead of the printed 0.05.
 PUBLISHED_SPEED_SCALE = 1.52
 
-#: The shared density (23) object of `paper_setting`: one object, so the cached grid
-#: partitioner (keyed by density identity) is reused across settings.
-PAPER_DENSITY = paper_density()
+#: The shared density (23) objects, one per reading of its Sigma: one object each, so the
+#: cached grid partitioner (keyed by density identity) is reused across settings.
+PAPER_DENSITIES = {reading: paper_density(reading) for reading in SIGMA_READINGS}
+
+#: Density (23) as printed (Sigma = 0.3 I a covariance): the density of `paper_setting`.
+PAPER_DENSITY = PAPER_DENSITIES["covariance"]
 
 #: Positions up to this far outside the domain (m) are clipped into it before the cells are
 #: computed; farther is an error.

@@ -144,7 +144,7 @@ def draw_targets(plan: Plan) -> TargetDraw:
     generator (`Plan.targets_rng`), so the same scenario always draws the same targets."""
     sc = plan.scenario.targets
     rng = plan.targets_rng()
-    density, domain = plan.settings.density, plan.settings.domain
+    density, domain = plan.target_density, plan.settings.domain
     sets = [sample_targets(density, SET_SIZE, domain, rng) for _ in range(sc.sets_of_100)]
     counts = {c: sample_targets(density, c, domain, rng) for c in sc.counts}
     arr = np.array(sets) if sets else np.empty((0, SET_SIZE, 2))

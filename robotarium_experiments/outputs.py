@@ -372,6 +372,17 @@ def _markdown(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]
     return lines
 
 
+def _density_words(entry: Mapping[str, Any]) -> str:
+    """How tables.md names a density of results.json."""
+    if entry.get("kind") == "paper":
+        if entry.get("sigma_reading") == "standard_deviation":
+            return "(23) with Sigma = 0.3 I read as a standard deviation of 0.3 m (Sigma = 0.09 I)"
+        return "(23) with Sigma = 0.3 I read as a covariance (as printed)"
+    if entry.get("kind") == "uniform":
+        return "uniform"
+    return "a Gaussian mixture"
+
+
 def render_tables(results: Mapping[str, Any]) -> str:
     """tables.md: Tables I and II analogues (owner rule, beside the paper), the ratios to
     temporal, the response table (when the run has response runs), and the same Tables I and
@@ -391,6 +402,13 @@ def render_tables(results: Mapping[str, Any]) -> str:
         out += [
             "**This scenario is not the paper's setting** (its ten speed ratios, density (23), "
             "the arena): the published columns are for reference only.",
+            "",
+        ]
+    density = results.get("density")
+    if density:
+        out += [
+            f"Density of the controllers: {_density_words(density['policies'])}; targets "
+            f"drawn from: {_density_words(density['targets'])}.",
             "",
         ]
     ours = [_TITLES[n] for n in TABLE_POLICIES]

@@ -29,7 +29,7 @@ from coverage_policies.policies import (
 )
 from coverage_policies.response import DEFAULT_GIVE_UP, poisson_arrivals
 from coverage_policies.targets import sample_targets
-from robotarium_experiments.scenario import TESTBED_BACKENDS, Scenario, ScenarioError
+from robotarium_experiments.scenario import TESTBED_BACKENDS, DensitySpec, Scenario, ScenarioError
 from robotarium_sim.backends.kinematic import discs_overlapping
 from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY, TIME_STEP
 
@@ -64,6 +64,14 @@ class Plan:
     initial_poses: FloatArray
     policies: tuple[CoveragePolicy, ...]
     warnings: tuple[str, ...] = field(default_factory=tuple)
+    #: The density targets and response events are drawn from (``targets.density``; by
+    #: default the policies' own, ``settings.density``).
+    targets_density: object | None = None
+
+    @property
+    def target_density(self) -> object:
+        """The density targets and response events are drawn from."""
+        return self.settings.density if self.targets_density is None else self.targets_density
 
     @property
     def speeds(self) -> FloatArray:
@@ -100,6 +108,7 @@ class Plan:
             self.number_of_robots == r.size
             and np.allclose(self.speeds / self.speeds.max(), r / r.max(), rtol=1e-9)
             and sc.density.kind == "paper"
+            and (sc.targets.density is None or sc.targets.density.kind == "paper")
             and sc.domain.as_tuple() == ARENA
         )
 
@@ -151,19 +160,19 @@ def resolve_speeds(scenario: Scenario) -> tuple[FloatArray, FloatArray]:
     return speeds, gains
 
 
-def build_density(scenario: Scenario) -> object:
-    """The density object of ``scenario.density``."""
-    spec = scenario.density
+def build_density(spec: DensitySpec, where: str = "density") -> object:
+    """The density object of ``spec`` (``where`` names it in errors)."""
     if spec.kind == "paper":
-        from coverage_policies.policies import PAPER_DENSITY
+        from coverage_policies.policies import PAPER_DENSITIES
 
-        return PAPER_DENSITY  # the shared object, so the cached grid partitioner is reused
+        # The shared object of that reading, so the cached grid partitioner is reused.
+        return PAPER_DENSITIES[spec.reading or "covariance"]
     if spec.kind == "uniform":
         return Uniform(1.0)
     try:
         return GaussianMixture(spec.weights, spec.means, spec.covariances)
     except ValueError as error:
-        raise ScenarioError([f"density: {error}"]) from None
+        raise ScenarioError([f"{where}: {error}"]) from None
 
 
 def build_initial_poses(scenario: Scenario, domain: Domain) -> FloatArray:
@@ -262,7 +271,11 @@ def build_plan(scenario: Scenario) -> Plan:
         power_weights: object = _cycle(pol.power_weight_values, n)
     else:
         power_weights = "scaled" if pol.power_weights == "scaled" else "speed"
-    density = build_density(scenario)
+    density = build_density(scenario.density)
+    targets_spec = scenario.targets.density
+    targets_density = (
+        None if targets_spec is None else build_density(targets_spec, "targets.density")
+    )
     domain = Domain(*scenario.domain.as_tuple())
     poses = build_initial_poses(scenario, domain)
     problems += _check_poses(scenario, poses, domain)
@@ -289,6 +302,7 @@ def build_plan(scenario: Scenario) -> Plan:
         initial_poses=poses,
         policies=tuple(get_policy(name) for name in pol.names),
         warnings=tuple(_warnings(scenario, speeds, poses)),
+        targets_density=targets_density,
     )
 
 
@@ -399,7 +413,7 @@ def draw_response_events(plan: Plan) -> dict[str, ResponseEvents]:
     The parent generator `Plan.response_rng` spawns one child per entry of `RESPONSE_MODES`
     (``single``, ``stream``). ``single`` draws ``response.events`` points; ``stream`` draws
     ``response.stream_events`` points and then their Poisson arrival times at
-    ``response.rate`` (`poisson_arrivals`). Points come from the density restricted to
+    ``response.rate`` (`poisson_arrivals`). Points come from the targets' density restricted to
     `response_region` (the paper's redraw rule applied to the shrunk rectangle, i.e. draws
     closer than ``wall_margin`` to a wall are redrawn).
     """
@@ -412,7 +426,7 @@ def draw_response_events(plan: Plan) -> dict[str, ResponseEvents]:
     children = dict(
         zip(RESPONSE_MODES, plan.response_rng().spawn(len(RESPONSE_MODES)), strict=True)
     )
-    density = plan.settings.density
+    density = plan.target_density
     out: dict[str, ResponseEvents] = {}
     for mode in spec.modes:
         rng = children[mode]

@@ -346,6 +346,10 @@ def _response_modes(response: Any, problems: list[str]) -> list[str]:
     return list(modes)
 
 
+#: The density kinds of results.json's ``density`` entries.
+DENSITY_KINDS = ("paper", "gaussian_mixture", "uniform")
+
+
 def check_results(data: Any) -> list[str]:
     """Problems of a parsed results.json against schema version 1 (empty when it conforms)."""
     problems: list[str] = []
@@ -401,6 +405,17 @@ def check_results(data: Any) -> list[str]:
     if not _is_int(sets) or sets < 0:
         problems.append("targets.sets_of_100: must be an integer >= 0")
         sets = 0
+    # Absent in files written before the Sigma readings existed: (23) as printed.
+    density = data.get("density")
+    if density is not None:
+        for role in ("policies", "targets"):
+            entry = density.get(role) if isinstance(density, Mapping) else None
+            if not isinstance(entry, Mapping) or entry.get("kind") not in DENSITY_KINDS:
+                problems.append(f"density.{role}: must be an object with a kind")
+            elif entry.get("sigma_reading") not in (
+                (None,) if entry["kind"] != "paper" else ("covariance", "standard_deviation")
+            ):
+                problems.append(f"density.{role}.sigma_reading: not a reading of its kind")
     if not data["policies"] and data["status"] == "complete":
         problems.append("policies: a complete run has at least one policy")
     # Absent in files written before response runs existed: the same as null.

@@ -22,6 +22,7 @@ from robotarium_experiments.plan import (
     response_walls,
 )
 from robotarium_experiments.results import SCHEMA_VERSION, PolicyOutcome, policy_entry
+from robotarium_experiments.scenario import DensitySpec
 from robotarium_sim.constants import MAX_LINEAR_VELOCITY
 
 FloatArray = NDArray[np.float64]
@@ -93,6 +94,10 @@ def build_results(state: RunState) -> dict[str, Any]:
             "power_weights": power.tolist(),
             "initial_poses": plan.initial_poses.T.tolist(),
         },
+        "density": {
+            "policies": density_entry(sc.density),
+            "targets": density_entry(sc.targets.density or sc.density),
+        },
         "targets": {
             "counts": list(sc.targets.counts),
             "sets_of_100": sc.targets.sets_of_100,
@@ -125,6 +130,15 @@ def build_results(state: RunState) -> dict[str, Any]:
         "warnings": list(plan.warnings) + list(state.warnings),
         "notes": list(state.notes) + list(state.failures),
     }
+
+
+def density_entry(spec: DensitySpec) -> dict[str, Any]:
+    """results.json's description of a density: its kind, the Sigma reading of (23), and the
+    mixture's parameters where it has them."""
+    out: dict[str, Any] = {"kind": spec.kind, "sigma_reading": spec.reading}
+    if spec.kind == "gaussian_mixture":
+        out.update(weights=spec.weights, means=spec.means, covariances=spec.covariances)
+    return out
 
 
 def response_settings(state: RunState) -> dict[str, Any] | None:

@@ -160,13 +160,25 @@ class DensitySpec(_Model):
     """phi: the paper's (23), a Gaussian mixture, or uniform."""
 
     kind: Literal["paper", "gaussian_mixture", "uniform"] = "paper"
+    #: kind ``paper`` only: Sigma = 0.3 I read as a covariance (as printed; the default) or
+    #: as a standard deviation of 0.3 m (DESIGN.md 4(d)).
+    sigma_reading: Literal["covariance", "standard_deviation"] | None = None
     weights: Annotated[list[NonNegFloat], Field(min_length=1)] | None = None
     means: list[Pair] | None = None
     covariances: list[Matrix2] | None = None
 
+    @property
+    def reading(self) -> str | None:
+        """The Sigma reading of a ``paper`` density (None for other kinds)."""
+        if self.kind != "paper":
+            return None
+        return self.sigma_reading or "covariance"
+
     @model_validator(mode="after")
     def _check(self) -> DensitySpec:
         problems: list[tuple[tuple[str | int, ...], str]] = []
+        if self.kind != "paper" and self.sigma_reading is not None:
+            problems.append((("sigma_reading",), f"only for kind 'paper', not {self.kind!r}"))
         params = ("weights", "means", "covariances")
         if self.kind != "gaussian_mixture":
             for name in params:
@@ -282,6 +294,10 @@ class TargetsSpec(_Model):
     counts: list[PosInt] = Field(default_factory=lambda: [1000, 10_000, 100_000])
     sets_of_100: NonNegInt = 3
     seed: NonNegInt | None = None
+    #: The density the targets (and response events) are drawn from; null: the policies'
+    #: ``density``. The paper's mixed reading: controllers on (23) as printed, targets drawn
+    #: with a standard deviation of 0.3 m.
+    density: DensitySpec | None = None
 
     @model_validator(mode="after")
     def _check(self) -> TargetsSpec:

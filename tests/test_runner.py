@@ -161,7 +161,10 @@ def test_small_run_writes_a_conforming_results_file(small_run) -> None:
     bad["policies"]["lloyd"]["safety"]["collisions"] = 0.5
     del bad["policies"]["power"]["targets"]["500"]
     bad["policies"]["temporal"]["final_poses"] = [[0, 0]] * 4
+    assert data["density"]["policies"] == {"kind": "paper", "sigma_reading": "covariance"}
+    bad["density"]["targets"]["sigma_reading"] = "variance"
     assert check_results(bad) == [
+        "density.targets.sigma_reading: not a reading of its kind",
         "policies.lloyd.safety.collisions: must be an integer >= 0",
         "policies.temporal.final_poses: must be 4 x 3 numbers",
         "policies.power.targets: missing counts ['500']",

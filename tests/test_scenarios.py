@@ -310,3 +310,51 @@ def test_scenario_model_forbids_extra_and_is_strict() -> None:
     assert Scenario.model_config["allow_inf_nan"] is False
     problems = problems_of({"seed": "3"})
     assert problems == ["seed: must be an integer, got '3'"]
+
+
+def test_sigma_readings_build_the_density_and_the_targets_density() -> None:
+    from coverage_policies.policies import PAPER_DENSITIES
+    from robotarium_experiments.coverage_phase import draw_targets
+
+    printed = build_plan(validate_data({}))
+    assert printed.settings.density is PAPER_DENSITY and printed.target_density is PAPER_DENSITY
+    std = build_plan(validate_data({"density": {"sigma_reading": "standard_deviation"}}))
+    assert std.settings.density is PAPER_DENSITIES["standard_deviation"]
+    np.testing.assert_allclose(std.settings.density.covariances[0], 0.09 * np.eye(2))
+    # The mixed reading: controllers on (23) as printed, targets with a 0.3 m deviation.
+    mixed_data = {
+        "targets": {
+            "counts": [20000],
+            "sets_of_100": 0,
+            "density": {"sigma_reading": "standard_deviation"},
+        }
+    }
+    mixed = build_plan(validate_data(mixed_data))
+    assert mixed.settings.density is PAPER_DENSITY and mixed.paper_setting
+    q = draw_targets(mixed).counts[20000]
+    upper = q[q[:, 0] + q[:, 1] > 0]  # the component at (0.8, 0.8), truncated by the arena
+    # The arena cuts y at 0.67 sigma from the mean (narrowing it) but x only at 2.7 sigma.
+    assert abs(upper[:, 0].mean() - 0.8) < 0.02 and abs(upper[:, 0].std() - 0.3) < 0.02
+    printed_q = draw_targets(printed).counts[1000]
+    assert printed_q[printed_q.sum(axis=1) > 0, 0].std() > 0.4
+
+
+@pytest.mark.parametrize(
+    ("data", "expected"),
+    [
+        (
+            {"density": {"sigma_reading": "variance"}},
+            "density.sigma_reading: must be 'covariance' or 'standard_deviation'",
+        ),
+        (
+            {"density": {"kind": "uniform", "sigma_reading": "covariance"}},
+            "density.sigma_reading: only for kind 'paper', not 'uniform'",
+        ),
+        (
+            {"targets": {"density": {"kind": "gaussian_mixture"}}},
+            "targets.density.weights: required when kind is 'gaussian_mixture'",
+        ),
+    ],
+)
+def test_density_reading_messages(data: object, expected: str) -> None:
+    assert any(expected in p for p in problems_of(data))
