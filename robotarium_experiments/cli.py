@@ -96,6 +96,17 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--out", metavar="DIR", help="sweep directory (default sweeps/<name>)")
     sweep.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+
+    evidence = commands.add_parser(
+        "evidence",
+        help="compare finished sweeps (one setting each) with the paper's Table II",
+        description="Per sweep directory (one setting each: a density reading, a power-weight "
+        "mapping, ...): the distribution over its starts of the temporal mean time and of "
+        "Lloyd / temporal and power / temporal, how often the paper's order holds, and where "
+        "the published values fall; writes evidence.md, evidence.csv and evidence.png.",
+    )
+    evidence.add_argument("sweeps", nargs="+", metavar="DIR", help="sweep directories")
+    evidence.add_argument("--out", metavar="DIR", default="evidence", help="output directory")
     return parser
 
 
@@ -297,6 +308,18 @@ def _run_script(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evidence(args: argparse.Namespace) -> int:
+    from robotarium_experiments.sweep.evidence import write_evidence
+
+    try:
+        paths = write_evidence(args.sweeps, args.out)
+    except FileNotFoundError as error:
+        print(f"robotarium-sim: {error}", file=sys.stderr)
+        return 2
+    print(paths[0].parent)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the process exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -319,6 +342,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _validate(args)
     if args.command == "sweep":
         return _sweep(args)
+    if args.command == "evidence":
+        return _evidence(args)
     raise AssertionError(f"unhandled command {args.command!r}")  # argparse guarantees choices
 
 

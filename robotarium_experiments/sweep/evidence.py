@@ -1,0 +1,232 @@
+"""The paper's Table II against our distributions over many starts, one sweep per setting.
+
+Each sweep directory holds the runs of one setting (a density reading, a power-weight
+mapping, ...) over seeded starts. Per setting: the distribution of the temporal controller's
+mean time to a target and of the ratios Lloyd / temporal and power / temporal (mean, 95%
+interval of the mean, 5th-95th percentile), how often the paper's order (temporal fastest,
+then power, then Lloyd) holds, and where the published values fall in the distribution (the
+fraction of our starts below them). Written as evidence.md, evidence.csv and evidence.png.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from robotarium_experiments.outputs import atomic_path, atomic_write_text
+from robotarium_experiments.sweep.stats import mean_ci, policy_times
+
+#: Table II at 100,000 targets (s), and the published ratios to temporal.
+PUBLISHED_TIMES = {"lloyd": 1.7687, "temporal": 1.5333, "power": 1.5747}
+#: The quantities compared: name -> (label, function of one run's times).
+QUANTITIES = {
+    "temporal": ("temporal mean (s)", lambda t: t["temporal"]),
+    "lloyd_ratio": ("Lloyd / temporal", lambda t: t["lloyd"] / t["temporal"]),
+    "power_ratio": ("power / temporal", lambda t: t["power"] / t["temporal"]),
+}
+PUBLISHED = {
+    "temporal": PUBLISHED_TIMES["temporal"],
+    "lloyd_ratio": PUBLISHED_TIMES["lloyd"] / PUBLISHED_TIMES["temporal"],
+    "power_ratio": PUBLISHED_TIMES["power"] / PUBLISHED_TIMES["temporal"],
+}
+
+
+@dataclass(frozen=True)
+class Setting:
+    """The runs of one sweep: its name and description, and per run the policies' times."""
+
+    name: str
+    description: str
+    times: tuple[Mapping[str, float], ...]
+
+
+def load_setting(directory: str | Path, target_count: int | None = None) -> Setting:
+    """The finished runs of the sweep in ``directory`` (its ``runs/*/results.json``).
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``directory`` holds no sweep (no ``sweep.yaml``).
+    """
+    d = Path(directory)
+    spec_path = d / "sweep.yaml"
+    if not spec_path.is_file():
+        raise FileNotFoundError(f"{d}: not a sweep directory (no sweep.yaml)")
+    spec = yaml.safe_load(spec_path.read_text(encoding="utf-8")) or {}
+    times = []
+    for path in sorted(d.glob("runs/*/results.json")):
+        results = json.loads(path.read_text(encoding="utf-8"))
+        if results.get("status") == "complete":
+            times.append(policy_times(results, target_count))
+    return Setting(
+        name=str(spec.get("name") or d.name),
+        description=" ".join(str(spec.get("description", "")).split()),
+        times=tuple(times),
+    )
+
+
+def describe(values: Sequence[float], published: float) -> dict[str, Any]:
+    """Mean with its 95% interval, the 5th and 95th percentiles, and the fraction of
+    ``values`` below ``published``."""
+    x = np.asarray(values, dtype=float)
+    mean, low, high = mean_ci(x)
+    p5, p95 = np.percentile(x, [5, 95])
+    return {
+        "n": int(x.size),
+        "mean": mean,
+        "ci_low": low,
+        "ci_high": high,
+        "p5": float(p5),
+        "p95": float(p95),
+        "published": published,
+        "published_rank": float(np.mean(x < published)),
+    }
+
+
+def paper_order_holds(times: Mapping[str, float]) -> bool:
+    """The published order: temporal fastest, then power, then Lloyd."""
+    return times["temporal"] < times["power"] < times["lloyd"]
+
+
+def summarize_setting(setting: Setting) -> dict[str, Any]:
+    """One row of evidence: per quantity `describe`, and the paper's order's frequency.
+
+    Only runs with all three controllers count (a setting without them has ``n`` 0).
+    """
+    complete = [t for t in setting.times if {"lloyd", "temporal", "power"} <= set(t)]
+    row: dict[str, Any] = {"setting": setting.name, "description": setting.description}
+    row["n"] = len(complete)
+    if not complete:
+        return row
+    for key, (_, value) in QUANTITIES.items():
+        row[key] = describe([value(t) for t in complete], PUBLISHED[key])
+    row["paper_order"] = float(np.mean([paper_order_holds(t) for t in complete]))
+    row["temporal_fastest"] = float(
+        np.mean([t["temporal"] < min(t["lloyd"], t["power"]) for t in complete])
+    )
+    return row
+
+
+def _f(value: float | None, digits: int = 3) -> str:
+    return "—" if value is None else f"{value:.{digits}f}"
+
+
+def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """evidence.md: one table per quantity, settings as rows, and the order frequencies."""
+    out = [
+        "# Table II against many starts",
+        "",
+        "Per setting (one sweep each): over its seeded starts, the mean with its 95% interval,",
+        "the 5th-95th percentile, the published value and the fraction of our starts below it.",
+        "Times: owner-rule mean time to one of the targets of the largest count.",
+        "",
+    ]
+    for key, (label, _) in QUANTITIES.items():
+        out += [
+            f"## {label} (published {PUBLISHED[key]:.4f})",
+            "",
+            "| setting | starts | mean | 95% CI | 5th-95th pct | published below |",
+            "|---|---|---|---|---|---|",
+        ]
+        for row in rows:
+            d = row.get(key)
+            if d is None:
+                out.append(f"| {row['setting']} | 0 | — | — | — | — |")
+                continue
+            out.append(
+                f"| {row['setting']} | {d['n']} | {_f(d['mean'])} | "
+                f"{_f(d['ci_low'])}-{_f(d['ci_high'])} | {_f(d['p5'])}-{_f(d['p95'])} | "
+                f"{100 * d['published_rank']:.0f}% |"
+            )
+        out.append("")
+    out += [
+        "## How often the paper's order holds",
+        "",
+        "| setting | starts | temporal < power < Lloyd | temporal fastest |",
+        "|---|---|---|---|",
+    ]
+    for row in rows:
+        if row["n"]:
+            out.append(
+                f"| {row['setting']} | {row['n']} | {100 * row['paper_order']:.0f}% | "
+                f"{100 * row['temporal_fastest']:.0f}% |"
+            )
+    out += ["", "Settings:", ""]
+    out += [f"- `{row['setting']}`: {row['description']}" for row in rows]
+    return "\n".join(out) + "\n"
+
+
+def render_csv(rows: Sequence[Mapping[str, Any]]) -> str:
+    """evidence.csv: one line per setting and quantity."""
+    fields = ["n", "mean", "ci_low", "ci_high", "p5", "p95", "published", "published_rank"]
+    lines = ["setting,quantity," + ",".join(fields) + ",paper_order"]
+    for row in rows:
+        for key in QUANTITIES:
+            d = row.get(key)
+            if d is None:
+                continue
+            values = ["" if d[f] is None else f"{d[f]:.6g}" for f in fields]
+            lines.append(f"{row['setting']},{key}," + ",".join(values) + f",{row['paper_order']}")
+    return "\n".join(lines) + "\n"
+
+
+def plot_evidence(path: str | Path, settings: Sequence[Setting]) -> None:
+    """evidence.png: per quantity, each setting's distribution over its starts (box and
+    points) with the published value as a red line."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(12, 0.9 + 0.55 * max(len(settings), 2)), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, len(QUANTITIES), sharey=True)
+    rng = np.random.default_rng(0)  # jitter of the points only
+    for ax, (key, (label, value)) in zip(axes, QUANTITIES.items(), strict=True):
+        data = [
+            [value(t) for t in s.times if {"lloyd", "temporal", "power"} <= set(t)]
+            for s in settings
+        ]
+        y = np.arange(len(settings))
+        shown = [i for i, v in enumerate(data) if v]
+        if shown:
+            ax.boxplot(
+                [data[i] for i in shown],
+                positions=y[shown],
+                orientation="horizontal",
+                widths=0.5,
+                whis=(5, 95),
+                showfliers=False,
+            )
+        for i in shown:
+            ax.scatter(
+                data[i], i + rng.uniform(-0.15, 0.15, len(data[i])), s=8, alpha=0.5, color="#4c72b0"
+            )
+        ax.axvline(PUBLISHED[key], color="#d62728", lw=1.5, label="published")
+        ax.set_title(label)
+        ax.set_yticks(y, [s.name for s in settings])
+        ax.grid(axis="x", alpha=0.3)
+    axes[0].legend(loc="lower left", fontsize=8)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+
+
+def write_evidence(
+    directories: Sequence[str | Path], out: str | Path, target_count: int | None = None
+) -> list[Path]:
+    """Read every sweep of ``directories`` and write evidence.md, evidence.csv and
+    evidence.png into ``out`` (created)."""
+    settings = [load_setting(d, target_count) for d in directories]
+    rows = [summarize_setting(s) for s in settings]
+    o = Path(out)
+    o.mkdir(parents=True, exist_ok=True)
+    paths = [
+        atomic_write_text(o / "evidence.md", render_markdown(rows)),
+        atomic_write_text(o / "evidence.csv", render_csv(rows)),
+    ]
+    plot_evidence(o / "evidence.png", settings)
+    return [*paths, o / "evidence.png"]

@@ -1,0 +1,16 @@
+# Evidence for the paper's Table II (issue: the density reading, many starts): the paper's
+# setting as printed (density (23) with Sigma = 0.3 I a covariance) on the PyBullet testbed,
+# from 50 seeded initial configurations.
+#
+#   robotarium-sim sweep scenarios/evidence/paper_mixed_pybullet.yaml --workers 2
+name: paper_mixed_pybullet
+description: >-
+  scenarios/paper.yaml, controllers on (23) as printed, targets drawn with standard deviation 0.3 m, PyBullet, 50 starts.
+base: ../paper.yaml
+fixed:
+  backend.kind: pybullet
+  density.sigma_reading: covariance
+  targets.density: {kind: paper, sigma_reading: standard_deviation}
+seeds: 50
+seed_field: robots.initial.seed
+reference: temporal
