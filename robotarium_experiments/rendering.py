@@ -27,22 +27,21 @@ def _fig3_pair(speeds: FloatArray) -> tuple[int, int] | None:
 
 
 def render_figures(state: RunState, progress: Progress) -> None:
-    """The figures of the run into ``figures/``; missing renderers are noted, not fatal."""
-    try:
-        from robotarium_experiments import figures as fig
-    except ImportError as error:
-        state.notes.append(f"figures skipped: robotarium_experiments.figures unavailable ({error})")
-        progress.note(state.notes[-1])
-        return
+    """The figures of the run into ``figures/``; one that fails is noted, not fatal.
+
+    Each job is a file name and a call that writes that figure to the path it is given (the
+    figure functions write atomically).
+    """
+    from robotarium_experiments import figures as fig
+
     plan = state.plan
     density, domain = plan.settings.density, plan.settings.domain.as_tuple()
     p0 = plan.initial_poses[:2].T
     outcomes = state.outcomes
-    jobs: list[tuple[str, str, Callable[[Path, Callable[..., Any]], Any]]] = [
+    jobs: list[tuple[str, Callable[[Path], Any]]] = [
         (
             "fig1_voronoi.png",
-            "figure_partition",
-            lambda path, f: f(
+            lambda path: fig.figure_partition(
                 path,
                 p0,
                 density,
@@ -53,8 +52,7 @@ def render_figures(state: RunState, progress: Progress) -> None:
         ),
         (
             "fig2_mw.png",
-            "figure_partition",
-            lambda path, f: f(
+            lambda path: fig.figure_partition(
                 path,
                 p0,
                 density,
@@ -70,8 +68,9 @@ def render_figures(state: RunState, progress: Progress) -> None:
         jobs.append(
             (
                 "fig3_two_robots.png",
-                "figure_two_robots",
-                lambda path, f: f(path, p0[list(pair)], plan.speeds[list(pair)], domain),
+                lambda path: fig.figure_two_robots(
+                    path, p0[list(pair)], plan.speeds[list(pair)], domain
+                ),
             )
         )
     else:
@@ -82,19 +81,17 @@ def render_figures(state: RunState, progress: Progress) -> None:
         jobs.append(
             (
                 "fig5_formations.png",
-                "figure_formations",
-                lambda path, f: f(path, finals, cells, density, domain),
+                lambda path: fig.figure_formations(path, finals, cells, density, domain),
             )
         )
         costs = {n: o.run.costs for n, o in outcomes.items()}
-        jobs.append(("costs.png", "figure_costs", lambda path, f: f(path, costs, plan.dt)))
+        jobs.append(("costs.png", lambda path: fig.figure_costs(path, costs, plan.dt)))
     if state.targets is not None and len(state.targets.sets):
         sets = list(state.targets.sets)
         jobs.append(
             (
                 "fig6_target_sets.png",
-                "figure_target_sets",
-                lambda path, f: f(path, sets, density, domain),
+                lambda path: fig.figure_target_sets(path, sets, density, domain),
             )
         )
     if state.scored and outcomes:
@@ -104,8 +101,7 @@ def render_figures(state: RunState, progress: Progress) -> None:
             jobs.append(
                 (
                     "time_distributions.png",
-                    "figure_time_distributions",
-                    lambda path, f: f(path, times),
+                    lambda path: fig.figure_time_distributions(path, times),
                 )
             )
     for mode, responses in state.responses_by_mode().items():
@@ -113,20 +109,15 @@ def render_figures(state: RunState, progress: Progress) -> None:
         jobs.append(
             (
                 f"response_{mode}.png",
-                "figure_response",
-                lambda path, f, r=responses, t=title: f(path, r, title=t),
+                lambda path, r=responses, t=title: fig.figure_response(path, r, title=t),
             )
         )
     directory = state.directory / "figures"
-    for filename, function, call in jobs:
-        render = getattr(fig, function, None)
-        if render is None:
-            state.notes.append(f"{filename} skipped: figures.{function} is not implemented")
-            continue
+    directory.mkdir(exist_ok=True)
+    for filename, write in jobs:
         rel = f"figures/{filename}"
         try:
-            with atomic_path(directory / filename) as tmp:
-                call(tmp, render)
+            write(directory / filename)
         except Exception as error:  # a broken figure must not lose the run
             state.failures.append(f"{rel} failed: {type(error).__name__}: {error}")
             progress.note(state.failures[-1])

@@ -57,13 +57,13 @@ def paper() -> dict:
 def captured(monkeypatch: pytest.MonkeyPatch) -> list[Figure]:
     """The figures the figure functions save (they are saved as usual too)."""
     figs: list[Figure] = []
-    original = figures.save_figure
+    original = Figure.savefig
 
-    def keep(fig: Figure, path):
+    def keep(fig: Figure, *args, **kwargs):
         figs.append(fig)
-        return original(fig, path)
+        return original(fig, *args, **kwargs)
 
-    monkeypatch.setattr(figures, "save_figure", keep)
+    monkeypatch.setattr(Figure, "savefig", keep)
     return figs
 
 

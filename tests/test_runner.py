@@ -247,29 +247,33 @@ def test_failure_is_recorded_then_raised(tmp_path: Path, monkeypatch: pytest.Mon
     assert "Traceback" in (tmp_path / "error.txt").read_text()
 
 
-def test_missing_renderer_is_a_note_not_a_failure(tmp_path: Path, monkeypatch) -> None:
+def test_each_figure_is_written_once_at_its_final_path(tmp_path: Path, monkeypatch) -> None:
     import robotarium_experiments.figures as figures
 
-    monkeypatch.delattr(figures, "figure_costs")
-    calls = []
+    paths: dict[str, Path] = {}
     for name in (
         "figure_partition",
         "figure_two_robots",
         "figure_formations",
+        "figure_costs",
         "figure_target_sets",
         "figure_time_distributions",
     ):
         monkeypatch.setattr(
             figures,
             name,
-            lambda path, *a, _n=name, **k: calls.append(_n) or Path(path).write_bytes(b"png"),
+            lambda path, *a, _n=name, **k: (
+                paths.setdefault(Path(path).name, Path(path))
+                and Path(path).write_bytes(_n.encode())
+            ),
         )
     report = execute(small_plan(outputs={"figures": True}), tmp_path)
-    assert report.exit_code == 0
-    data = report.results
-    assert "figures/costs.png" not in data["figures"] and len(data["figures"]) == 6
-    assert "costs.png skipped: figures.figure_costs is not implemented" in data["notes"]
-    assert all((tmp_path / f).read_bytes() == b"png" for f in data["figures"])
+    assert report.exit_code == 0 and len(report.results["figures"]) == 7
+    # The figure functions write atomically themselves: no temporary name around them.
+    assert sorted(paths) == sorted(Path(f).name for f in report.results["figures"])
+    assert all(path.parent == tmp_path / "figures" for path in paths.values())
+    assert (tmp_path / "figures" / "costs.png").read_bytes() == b"figure_costs"
+    assert sorted(os.listdir(tmp_path / "figures")) == sorted(paths)
 
 
 def test_non_convergence_warning_names_the_controller_and_its_gap() -> None:

@@ -19,11 +19,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from robotarium_experiments.outputs import atomic_path, atomic_write_text
+from robotarium_experiments.outputs import PUBLISHED_TABLE2, atomic_path, atomic_write_text
 from robotarium_experiments.sweep.stats import mean_ci, policy_times
 
-#: Table II at 100,000 targets (s), and the published ratios to temporal.
-PUBLISHED_TIMES = {"lloyd": 1.7687, "temporal": 1.5333, "power": 1.5747}
+#: Table II at 100,000 targets (s).
+PUBLISHED_TIMES = PUBLISHED_TABLE2[100_000]
 #: The quantities compared: name -> (label, function of one run's times).
 QUANTITIES = {
     "temporal": ("temporal mean (s)", lambda t: t["temporal"]),

@@ -11,7 +11,7 @@ from typing import Any
 
 import imageio.v2 as imageio
 
-from robotarium_experiments.figures import written_atomically
+from robotarium_experiments.outputs import atomic_path
 
 #: x264 settings: quality 6 of imageio-ffmpeg's 1-10 scale (crf 20), fast preset.
 VIDEO_QUALITY = 6
@@ -22,7 +22,7 @@ X264_PARAMS = ("-preset", "veryfast")
 def mp4_writer(path: str | os.PathLike[str], fps: float) -> Iterator[Any]:
     """An imageio-ffmpeg writer of H.264/yuv420p MP4 at ``path`` (written atomically), taking
     RGB or RGBA frames ``(height, width, 3 or 4)`` uint8 of one even size via ``append_data``."""
-    with written_atomically(path) as tmp:
+    with atomic_path(path) as tmp:
         writer = imageio.get_writer(
             tmp,
             format="FFMPEG",
