@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coverage_policies.response import STATION_TOLERANCE, ResponseResult
-from robotarium_experiments.outputs import atomic_path
+from robotarium_experiments.outputs import PUBLISHED_TABLE2, atomic_path
 from robotarium_experiments.plan import Plan
 from robotarium_experiments.progress import Progress
 from robotarium_experiments.results import PolicyOutcome
@@ -65,25 +65,40 @@ def render_figures(state: RunState, progress: Progress) -> None:
     ]
     pair = _fig3_pair(plan.speeds)
     if pair is not None:
-        jobs.append(
+        # Fig. 3 and 4 as the paper draws them: the fastest robot's speed on the left, the
+        # slowest's on the right.
+        slow, fast = plan.speeds[pair[0]], plan.speeds[pair[1]]
+        layout = fig.paper_pair_layout(domain)
+        jobs += [
             (
                 "fig3_two_robots.png",
-                lambda path: fig.figure_two_robots(
-                    path, p0[list(pair)], plan.speeds[list(pair)], domain
-                ),
-            )
-        )
+                lambda path: fig.figure_two_robots(path, layout, [fast, slow], domain),
+            ),
+            (
+                "fig4_lemma2.png",
+                lambda path: fig.figure_lemma2(path, layout[1], layout[0], slow, fast),
+            ),
+        ]
     else:
-        state.notes.append("fig3_two_robots.png skipped: all robots have the same speed")
+        state.notes.append(
+            "fig3_two_robots.png and fig4_lemma2.png skipped: all robots have the same speed"
+        )
     if outcomes:
         finals = {n: o.final_poses[:, :2] for n, o in outcomes.items()}
         cells = {n: (o.kind, o.cell_weights) for n, o in outcomes.items()}
-        jobs.append(
+        paths = {n: o.run.positions for n, o in outcomes.items()}
+        jobs += [
             (
                 "fig5_formations.png",
-                lambda path: fig.figure_formations(path, finals, cells, density, domain),
-            )
-        )
+                lambda path: fig.figure_formations(
+                    path, finals, cells, density, domain, trajectories=paths
+                ),
+            ),
+            (
+                "trajectories.png",
+                lambda path: fig.figure_trajectories(path, paths, density, domain),
+            ),
+        ]
         costs = {n: o.run.costs for n, o in outcomes.items()}
         jobs.append(("costs.png", lambda path: fig.figure_costs(path, costs, plan.dt)))
     if state.targets is not None and len(state.targets.sets):
@@ -94,6 +109,13 @@ def render_figures(state: RunState, progress: Progress) -> None:
                 lambda path: fig.figure_target_sets(path, sets, density, domain),
             )
         )
+    if state.scored and outcomes and plan.scenario.targets.counts:
+        ours = {
+            c: {n: o.targets[str(c)]["owner"].mean for n, o in outcomes.items()}
+            for c in plan.scenario.targets.counts
+        }
+        published = PUBLISHED_TABLE2 if plan.paper_setting else {}
+        jobs.append(("table2.png", lambda path: fig.figure_table2(path, ours, published)))
     if state.scored and outcomes:
         key = _largest_target_key(plan)
         if key is not None:

@@ -112,9 +112,12 @@ def test_paper_variant_with_figures(tmp_path: Path) -> None:
         "figures/fig1_voronoi.png",
         "figures/fig2_mw.png",
         "figures/fig3_two_robots.png",
+        "figures/fig4_lemma2.png",
         "figures/fig5_formations.png",
+        "figures/trajectories.png",
         "figures/costs.png",
         "figures/fig6_target_sets.png",
+        "figures/table2.png",
         "figures/time_distributions.png",
     ]
     for rel in data["figures"]:
@@ -297,7 +300,7 @@ def test_broken_figure_exit_1_and_the_rest_is_kept(tmp_path: Path, monkeypatch) 
     assert code == 1
     data = load_results(out)
     assert "figures/costs.png failed: RuntimeError: renderer bug" in data["notes"]
-    assert len(data["figures"]) == 6 and not (out / "figures" / "costs.png").exists()
+    assert len(data["figures"]) == 9 and not (out / "figures" / "costs.png").exists()
     assert [p.name for p in (out / "figures").iterdir() if p.name.startswith(".")] == []
 
 
@@ -344,7 +347,7 @@ def test_full_paper_run(tmp_path: Path) -> None:
         assert entry["safety"]["barrier_failures"] == 0, name
     means = {n: e["targets"]["100000"]["owner"]["mean"] for n, e in data["policies"].items()}
     assert means["temporal"] < min(means["lloyd"], means["power"])
-    assert len(data["figures"]) == 7
+    assert len(data["figures"]) == 10
     prov = json.loads((out / "provenance.json").read_text())
     assert set(prov["phases_s"]) >= {"policy:lloyd", "targets", "figures"}
 

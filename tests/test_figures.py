@@ -98,8 +98,19 @@ def test_mw_partition_draws_one_region_per_nonempty_cell(
     # (robot 4's disk is a hole in robot 7's cell).
     for i, patch in enumerate(outlines):
         assert [encloses(patch.get_path(), q) for q in p] == [j == i for j in range(10)]
-    # The fill: one RGBA image over the density, on the paper's 400 x 640 label grid.
-    (fill,) = ax.images[1:]
+    # Over the density the cells are outlined, not filled: one image, the density, in the
+    # paper's colours (blue low, yellow high), outlines white with a dark edge.
+    (background,) = ax.images
+    assert background.get_cmap().name == "viridis"
+    assert all(patch.get_edgecolor()[:3] == (1.0, 1.0, 1.0) for patch in outlines)
+
+
+def test_draw_partition_fills_cells_when_asked(paper: dict) -> None:
+    fig = figures.new_figure()
+    ax = fig.add_subplot()
+    figures.draw_partition(ax, paper["positions"], paper["density"], Domain(), kind="voronoi",
+                           weights=None)  # fmt: skip
+    (fill,) = ax.images  # the tints on the paper's 400 x 640 label grid
     assert fill.get_array().shape == (400, 640, 4)
 
 
@@ -179,19 +190,99 @@ def test_two_robot_figure_with_equal_speeds(tmp_path: Path, captured: list[Figur
     assert "equal speeds" in ax.get_title()
 
 
+def paths_to(finals: dict, start: np.ndarray, steps: int = 20) -> dict:
+    """Straight paths ``(steps + 1, N, 2)`` from ``start`` to each final formation."""
+    s = np.linspace(0.0, 1.0, steps + 1)[:, None, None]
+    return {name: (1 - s) * start + s * np.asarray(p) for name, p in finals.items()}
+
+
 def test_formations_one_panel_per_policy(
     tmp_path: Path, paper: dict, captured: list[Figure]
 ) -> None:
     p, v = paper["positions"], paper["speeds"]
     finals = {"lloyd": p, "power": p * 0.9, "temporal": p * 0.8}
     cells = {"lloyd": ("voronoi", None), "power": ("power", 3 * v), "temporal": ("mw", v)}
-    out = figure_formations(tmp_path / "fig5.png", finals, cells, paper["density"], None)
+    paths = paths_to(finals, 0.5 * p)
+    out = figure_formations(
+        tmp_path / "fig5.png", finals, cells, paper["density"], None, trajectories=paths
+    )
     assert png_size(out) == FIGURE_SIZE
     fig = captured[0]
     titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
     assert titles == [figures.POLICY_NAMES[name] for name in finals]
-    for ax in fig.axes[:3]:
+    for ax, name in zip(fig.axes[:3], finals, strict=True):
         assert len([a for a in ax.patches if isinstance(a, PathPatch)]) == 10
+        # One line per robot from the common start to its final position; the start hollow.
+        lines = [line for line in ax.lines if len(line.get_xdata()) == 21]
+        assert len(lines) == 10
+        np.testing.assert_allclose(lines[3].get_xydata()[[0, -1]], paths[name][[0, -1], 3])
+        starts = [c for c in ax.collections if np.allclose(c.get_offsets(), 0.5 * p)]
+        assert len(starts) == 1 and tuple(starts[0].get_facecolor()[0]) == (1, 1, 1, 1)
+        # The final robots and the hollow starts; no centroid crosses (at convergence they
+        # hide under the robots).
+        assert len(ax.collections) == 2
+    labels = [t.get_text() for t in fig.axes[3].get_legend().get_texts()]
+    assert labels == [
+        "cell boundary (exact)",
+        "final position (number = robot, from 1)",
+        "trajectory",
+        "initial configuration (Fig. 1)",
+    ]
+
+
+def test_formations_check_the_trajectories(tmp_path: Path, paper: dict) -> None:
+    p = paper["positions"]
+    with pytest.raises(
+        ValueError, match=r"trajectories\['lloyd'\] must have shape \(T\+1, 10, 2\)"
+    ):
+        figure_formations(tmp_path / "x.png", {"lloyd": p}, {"lloyd": ("voronoi", None)},
+                          paper["density"], None, trajectories={"lloyd": p})  # fmt: skip
+
+
+def test_trajectories_view_of_every_controller(
+    tmp_path: Path, paper: dict, captured: list[Figure]
+) -> None:
+    p = paper["positions"]
+    finals = {"lloyd": p, "temporal": p * 0.8, "power": p * 0.9}
+    paths = paths_to(finals, 0.5 * p, steps=30)
+    out = figures.figure_trajectories(tmp_path / "traj.png", paths, paper["density"], None)
+    assert png_size(out) == FIGURE_SIZE
+    ax = captured[0].axes[0]
+    lines = [line for line in ax.lines if len(line.get_xdata()) == 31]
+    assert len(lines) == 30  # 10 robots x 3 controllers, each in its controller's colour
+    assert {line.get_color() for line in lines} == {"tab:blue", "tab:green", "tab:orange"}
+    labels = [t.get_text() for t in captured[0].legends[0].get_texts()]
+    assert labels[0] == "Lloyd (standard Voronoi) (30 steps)"
+    paths["power"] = paths["power"] + 0.01
+    with pytest.raises(ValueError, match=r"'power'\] starts elsewhere than 'lloyd'"):
+        figures.figure_trajectories(tmp_path / "bad.png", paths, paper["density"], None)
+
+
+def test_lemma2_figure_marks_centre_radius_and_distance(
+    tmp_path: Path, captured: list[Figure]
+) -> None:
+    layout = figures.paper_pair_layout(None)
+    np.testing.assert_allclose(layout, [[-0.4, 0.0], [0.4, 0.0]])  # faster left, slower right
+    out = figures.figure_lemma2(tmp_path / "fig4.png", layout[1], layout[0], 0.05, 0.15)
+    assert png_size(out) == FIGURE_SIZE
+    ax = captured[0].axes[0]
+    circle = next(a for a in ax.patches if isinstance(a, Circle))
+    np.testing.assert_allclose(circle.center, [0.5, 0.0])  # (9 * 0.4 + 0.4) / 8
+    assert circle.radius == pytest.approx(0.3)  # 3 * 0.8 / 8
+    (summary,) = [t.get_text() for t in ax.texts if "Lemma 2" in t.get_text()]
+    assert "0.100 m" in summary and "0.300 m" in summary
+
+
+def test_table2_chart_beside_the_published(tmp_path: Path, captured: list[Figure]) -> None:
+    ours = {1000: {"lloyd": 2.9, "temporal": 2.4, "power": 2.5}, 5: {"lloyd": 3.0}}
+    published = {1000: {"lloyd": 1.7767, "temporal": 1.4973, "power": 1.5353}}
+    out = figures.figure_table2(tmp_path / "t2.png", ours, published)
+    assert png_size(out) == FIGURE_SIZE
+    ax = captured[0].axes[0]
+    heights = sorted(round(b.get_height(), 4) for b in ax.patches if np.isfinite(b.get_height()))
+    assert heights == sorted([2.9, 2.4, 2.5, 3.0, 1.7767, 1.4973, 1.5353])
+    ratios = sorted(t.get_text() for t in ax.texts)
+    assert ratios == sorted(["1.208x", "1.042x", "1.187x", "1.025x"])
 
 
 def test_formations_needs_cells_for_every_policy(tmp_path: Path, paper: dict) -> None:
@@ -208,10 +299,12 @@ def test_target_sets_figure(tmp_path: Path, paper: dict, captured: list[Figure])
     sets = [sample_targets(paper["density"], 100, None, np.random.default_rng(k)) for k in range(3)]
     out = figure_target_sets(tmp_path / "fig6.png", sets, paper["density"], None)
     assert png_size(out) == FIGURE_SIZE
-    legend = captured[0].legends[0]
-    assert [t.get_text() for t in legend.get_texts()] == [
-        f"set {k}: 100 targets" for k in (1, 2, 3)
-    ]
+    axes = captured[0].axes
+    assert [ax.get_title() for ax in axes[:3]] == [f"Case {k}: 100 targets" for k in (1, 2, 3)]
+    for ax, q in zip(axes, sets, strict=False):
+        (dots,) = ax.collections  # one panel per set, its targets as red dots
+        np.testing.assert_allclose(dots.get_offsets(), q)
+        assert tuple(dots.get_facecolor()[0]) == (1.0, 0.0, 0.0, 1.0)
 
 
 def test_cost_figure_log_scale_and_normalisation(tmp_path: Path, captured: list[Figure]) -> None:

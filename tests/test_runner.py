@@ -258,6 +258,9 @@ def test_each_figure_is_written_once_at_its_final_path(tmp_path: Path, monkeypat
         "figure_costs",
         "figure_target_sets",
         "figure_time_distributions",
+        "figure_lemma2",
+        "figure_trajectories",
+        "figure_table2",
     ):
         monkeypatch.setattr(
             figures,
@@ -268,7 +271,7 @@ def test_each_figure_is_written_once_at_its_final_path(tmp_path: Path, monkeypat
             ),
         )
     report = execute(small_plan(outputs={"figures": True}), tmp_path)
-    assert report.exit_code == 0 and len(report.results["figures"]) == 7
+    assert report.exit_code == 0 and len(report.results["figures"]) == 10
     # The figure functions write atomically themselves: no temporary name around them.
     assert sorted(paths) == sorted(Path(f).name for f in report.results["figures"])
     assert all(path.parent == tmp_path / "figures" for path in paths.values())

@@ -30,6 +30,7 @@ from robotarium_experiments.figures.drawing import (
 from robotarium_experiments.figures.style import (
     DENSITY_LABEL,
     KIND_NAMES,
+    OVER_DENSITY,
     FloatArray,
 )
 
@@ -61,10 +62,12 @@ def figure_partition(
     ax = fig.add_subplot()
     arena_axes(ax, dom)
     image = draw_density(ax, phi, dom)
-    drawing = draw_partition(ax, p, phi, dom, kind=kind, weights=w)
+    drawing = draw_partition(
+        ax, p, phi, dom, kind=kind, weights=w, tint=False, outline_color=OVER_DENSITY
+    )
     fig.colorbar(image, ax=ax, label=DENSITY_LABEL, shrink=0.85)
     ax.set_title(title or f"{sentence(KIND_NAMES[kind])} cells of {p.shape[0]} robots")
-    legend_below(fig, [outline_handle(kind), *drawing.handles])
+    legend_below(fig, [outline_handle(kind, OVER_DENSITY), *drawing.handles])
     return save_figure(fig, path)
 
 
@@ -141,4 +144,74 @@ def figure_two_robots(
             ),
         ]  # fmt: skip
     legend_below(fig, [*handles, *drawing.handles])
+    return save_figure(fig, path)
+
+
+def paper_pair_layout(domain: Domain | Sequence[float] | None) -> FloatArray:
+    """Positions ``(2, 2)`` of Fig. 3's two robots as the paper draws them: the faster (row
+    0) on the left and the slower (row 1) on the right, a quarter of the domain's width apart
+    on its horizontal centre line."""
+    dom = Domain.from_any(domain)
+    cx, cy = (dom.xmin + dom.xmax) / 2, (dom.ymin + dom.ymax) / 2
+    half = dom.width / 8
+    return np.array([[cx - half, cy], [cx + half, cy]])
+
+
+def figure_lemma2(
+    path: str | os.PathLike[str],
+    p_slow: ArrayLike,
+    p_fast: ArrayLike,
+    v_slow: float,
+    v_fast: float,
+) -> Path:
+    """Fig. 4: Lemma 2's argument drawn: the slower robot i at ``p_slow``, the faster robot j
+    at ``p_fast`` (``(2,)`` each), the circle's centre c_i and radius r_i of Lemma 1, and the
+    distance ||c_i - p_i||, which is at most r_i, so p_i (and the inside) is robot i's."""
+    pi = check_positions(np.asarray(p_slow, dtype=float).reshape(1, 2), name="p_slow")[0]
+    pj = check_positions(np.asarray(p_fast, dtype=float).reshape(1, 2), name="p_fast")[0]
+    centre, radius = apollonius_circle(pi, pj, v_slow, v_fast)
+    gap = float(np.linalg.norm(centre - pi))
+    fig = new_figure()
+    ax = fig.add_subplot()
+    # The robots and the circle fill the view (the arena would leave them a corner).
+    low = np.minimum(np.minimum(pi, pj), centre - radius) - 0.15
+    high = np.maximum(np.maximum(pi, pj), centre + radius) + 0.15
+    ax.set_aspect("equal")
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1] + 0.25 * (high[1] - low[1]))  # room for the formulas
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.add_patch(Circle(centre, radius, fill=True, facecolor="tab:red", alpha=0.08, zorder=1))
+    ax.add_patch(Circle(centre, radius, fill=False, color="tab:red", linewidth=2.2, zorder=3))
+    ax.plot([pj[0], pi[0]], [pj[1], pi[1]], color="0.4", linestyle=":", linewidth=1.2, zorder=2)
+    # r_i drawn upwards from c_i, ||c_i - p_i|| along the line through the robots.
+    top = centre + np.array([0.0, radius])
+    ax.annotate(
+        "", top, centre, arrowprops={"arrowstyle": "<->", "color": "tab:red", "lw": 2}, zorder=4
+    )
+    ax.text(
+        centre[0] + 0.02, centre[1] + radius / 2, "$r_i$", color="tab:red", fontsize=18, zorder=5
+    )
+    ax.annotate(
+        "", pi, centre, arrowprops={"arrowstyle": "<->", "color": "tab:blue", "lw": 2}, zorder=4
+    )
+    middle = (centre + pi) / 2
+    ax.text(middle[0] - 0.02, middle[1] - 0.05, r"$\|c_i - p_i\|$", color="tab:blue", fontsize=16,
+            ha="center", va="top", zorder=5)  # fmt: skip
+    ax.plot(*centre, marker="+", markersize=16, mew=2.5, color="tab:red", zorder=5)
+    ax.text(centre[0] + 0.015, centre[1] - 0.015, "$c_i$", color="tab:red", fontsize=18,
+            va="top", zorder=5)  # fmt: skip
+    for point, label, speed in ((pi, "i (slower)", v_slow), (pj, "j (faster)", v_fast)):
+        ax.plot(*point, marker="o", markersize=12, color="0.2", zorder=6)
+        ax.text(point[0], point[1] + 0.03, f"robot {label}, $p_{label[0]}$\n{speed:.3g} m/s",
+                ha="center", va="bottom", fontsize=12, zorder=6)  # fmt: skip
+    ax.text(
+        0.015, 0.975,
+        f"$c_i = (v_j^2 p_i - v_i^2 p_j) / (v_j^2 - v_i^2)$, $r_i = v_i v_j \\|p_i - p_j\\| /"
+        f" (v_j^2 - v_i^2)$\n$\\|c_i - p_i\\|$ = {gap:.3f} m $\\leq$ $r_i$ = {radius:.3f} m: "
+        "the slower robot owns the inside (Lemma 2)",
+        transform=ax.transAxes, va="top", fontsize=12, zorder=9,
+        bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.9},
+    )  # fmt: skip
+    ax.set_title("Lemma 2: centre and radius of the slower robot's circle (Fig. 4)")
     return save_figure(fig, path)

@@ -120,3 +120,45 @@ def figure_time_distributions(path: str | os.PathLike[str], times: Mapping[str, 
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 3))
     fig.suptitle("Time for the responding robot to reach a target")
     return save_figure(fig, path)
+
+
+def figure_table2(
+    path: str | os.PathLike[str],
+    ours: Mapping[int, Mapping[str, float | None]],
+    published: Mapping[int, Mapping[str, float]],
+) -> Path:
+    """Table II as a chart: per target count (``ours`` count -> policy -> mean time, s), a bar
+    per controller, beside the published value (hatched) where the paper has that count; the
+    ratios to temporal are written over the bars."""
+    counts = sorted(ours)
+    if not counts:
+        raise ValueError("ours must hold at least one target count")
+    names = [n for n in ("lloyd", "temporal", "power") if any(n in ours[c] for c in counts)]
+    names += sorted({n for c in counts for n in ours[c]} - set(names))
+    fig = new_figure()
+    ax = fig.add_subplot()
+    width = 0.8 / (2 * len(names))
+    x = np.arange(len(counts))
+    for k, name in enumerate(names):
+        color = policy_color(name, k)
+        left = x - 0.4 + (2 * k + 0.5) * width
+        mine = np.array([np.nan if ours[c].get(name) is None else ours[c][name] for c in counts])
+        bars = ax.bar(left, mine, width, color=color, label=f"{policy_name(name)}, ours")
+        theirs = np.array([published.get(c, {}).get(name, np.nan) for c in counts])
+        paper = ax.bar(left + width, theirs, width, color=color, alpha=0.35, hatch="//",
+                       edgecolor=color, label=f"{policy_name(name)}, published")  # fmt: skip
+        if name == "temporal":
+            continue
+        for source, group in ((ours, bars), (published, paper)):
+            for bar, c in zip(group, counts, strict=True):
+                t = source.get(c, {}).get("temporal")
+                height = bar.get_height()
+                if t and np.isfinite(height):
+                    top = (bar.get_x() + width / 2, height)
+                    ax.annotate(f"{height / t:.3f}x", top, ha="center", va="bottom", fontsize=10)
+    ax.set_xticks(x, [f"{c:,} targets" for c in counts])
+    ax.set_ylabel("mean time to reach a target (s)")
+    ax.grid(axis="y", alpha=0.3)
+    ax.set_title("Table II: ours (solid) beside the published (hatched); ratios to temporal above")
+    ax.legend(ncol=len(names), loc="upper center", bbox_to_anchor=(0.5, -0.08), frameon=False)
+    return save_figure(fig, path)

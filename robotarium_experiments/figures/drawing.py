@@ -33,6 +33,8 @@ from robotarium_experiments.figures.style import (
     FIGURE_RESOLUTION,
     KIND_NAMES,
     NUMBER_EFFECTS,
+    OUTLINE_EFFECTS,
+    OVER_DENSITY,
     FloatArray,
     IntArray,
     robot_colors,
@@ -203,12 +205,16 @@ def draw_partition(
     resolution: tuple[int, int] = FIGURE_RESOLUTION,
     classes: bool = True,
     centroids: bool = True,
+    tint: bool = True,
+    outline_color: str = "black",
 ) -> PartitionDrawing:
     """Cells (tinted fill from grid labels, exact outlines), robots marked and numbered from 1,
     and the cells' centroids.
 
     ``classes`` marks robots with a marker shape per distinct weight (speed for "mw", power
-    weight for "power") and labels them for a legend.
+    weight for "power") and labels them for a legend. ``tint`` fills each cell with its
+    robot's colour (over a density background the outlines alone read better: ``tint=False``
+    with a light ``outline_color``).
     """
     n = positions.shape[0]
     colors = robot_colors(n) if colors is None else colors
@@ -218,19 +224,22 @@ def draw_partition(
     )
     labels = part.labels
     assert labels is not None
-    ax.imshow(
-        cell_tints(labels, colors),
-        origin="lower",
-        extent=domain.as_tuple(),
-        interpolation="nearest",
-        zorder=1,
-    )
+    if tint:
+        ax.imshow(
+            cell_tints(labels, colors),
+            origin="lower",
+            extent=domain.as_tuple(),
+            interpolation="nearest",
+            zorder=1,
+        )
     patches = []
     owners = []
     for i, path in enumerate(exact_outlines(clipped, kind, weights, domain)):
         if path is None:
             continue
-        patch = PathPatch(path, facecolor="none", edgecolor="black", linewidth=1.4, zorder=3)
+        patch = PathPatch(path, facecolor="none", edgecolor=outline_color, linewidth=1.4, zorder=3)
+        if outline_color == OVER_DENSITY:
+            patch.set_path_effects(OUTLINE_EFFECTS)
         ax.add_patch(patch)
         patches.append(patch)
         owners.append(i)
@@ -320,9 +329,13 @@ CENTROID_HANDLE = Line2D(
 )
 
 
-def outline_handle(kind: str) -> Line2D:
+def outline_handle(kind: str, color: str = "black") -> Line2D:
+    """The legend entry of ``kind``'s cell outlines drawn in ``color``."""
     shape = " (circular arcs)" if kind == "mw" else ""
-    return Line2D([], [], color="black", linewidth=1.4, label=f"{KIND_NAMES[kind]} cell{shape}")
+    line = Line2D([], [], color=color, linewidth=1.4, label=f"{KIND_NAMES[kind]} cell{shape}")
+    if color == OVER_DENSITY:
+        line.set_path_effects(OUTLINE_EFFECTS)
+    return line
 
 
 def legend_below(fig: Figure, handles: Sequence[Artist]) -> None:

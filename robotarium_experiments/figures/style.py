@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib import colormaps
 from matplotlib import patheffects as pe
-from matplotlib.colors import ListedColormap, to_rgba
+from matplotlib.colors import to_rgba
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
@@ -24,8 +24,14 @@ CELL_ALPHA = 0.32
 #: Partition kinds that have exact cell outlines.
 EXACT_KINDS: tuple[str, ...] = ("voronoi", "power", "mw")
 
-#: Light part of "Greys": the density stays a background that tints and markers read over.
-DENSITY_CMAP = ListedColormap(colormaps["Greys"](np.linspace(0.0, 0.62, 256)), name="density")
+#: The paper's Fig. 5 colours: blue for low density, yellow for high (viridis).
+DENSITY_CMAP = colormaps["viridis"]
+#: Cell boundaries and trajectories over the density: light, so they read on dark blue,
+#: with a dark edge, so they read on yellow and in a white legend too.
+OVER_DENSITY = "white"
+OUTLINE_EFFECTS = [pe.Stroke(linewidth=2.8, foreground="0.15"), pe.Normal()]
+#: Trajectories: a white edge, so a robot's colour reads over the density.
+PATH_EFFECTS = [pe.Stroke(linewidth=3.2, foreground="white"), pe.Normal()]
 DENSITY_LABEL = "density φ (m⁻²)"
 
 #: Names of the kinds in titles and legends.
