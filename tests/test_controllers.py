@@ -278,7 +278,7 @@ def test_hybrid_controller_phases() -> None:
     with strict_numerics():
         u = ctrl(states, poses)
     # 0: goal straight ahead, speed capped at 0.15. 1: goal 90 degrees left: the reference map
-    # gives w = limit * (pi/2) / (pi/2) = pi. 2: 0.01 m away (< 0.05 - 0.03), heading off 1 rad:
+    # gives w = limit * (pi/2) / (pi/2) = pi. 2: 0.01 m away (< 0.05 - 0.02), heading off 1 rad:
     # turn in place with gain 2. 3: on the goal, heading off 0.03 < 0.05: stop.
     np.testing.assert_allclose(u, [[0.15, 0.0, 0.0, 0.0], [0.0, math.pi, 2.0, 0.0]], atol=1e-12)
 
@@ -294,7 +294,7 @@ def test_hybrid_controller_reaches_poses() -> None:
         x = closed_loop(create_hybrid_unicycle_pose_controller(), x0, goals, 30.0)
     distance = np.linalg.norm(x[:2] - goals[:2], axis=0)
     rotation = np.abs(wrap(x[2] - goals[2]))
-    assert distance.max() <= 0.05 - 0.03 + 1e-9, distance
+    assert distance.max() <= 0.05 - 0.02 + 1e-9, distance
     assert rotation.max() <= 0.05 + 1e-9, rotation
 
 

@@ -59,11 +59,16 @@ def test_heading_mapping_matches_the_reference_formula() -> None:
 @pytest.mark.parametrize(
     "make",
     [
-        lambda: create_si_to_uni_dynamics(angular_velocity_limit=1.0),
-        lambda: create_si_to_uni_dynamics_with_backwards_motion(angular_velocity_limit=1.0),
+        lambda: create_si_to_uni_dynamics(angular_velocity_limit=1.0, clip_angular_velocity=True),
+        lambda: create_si_to_uni_dynamics_with_backwards_motion(
+            angular_velocity_limit=1.0, clip_angular_velocity=True
+        ),
+        lambda: create_si_to_uni_dynamics_with_backwards_motion(
+            angular_velocity_limit=1.0, reverse=True
+        ),
         lambda: create_si_to_uni_mapping(angular_velocity_limit=1.0)[0],
     ],
-    ids=["heading", "backwards", "projected"],
+    ids=["heading-clipped", "backwards-clipped", "reversing", "projected"],
 )
 def test_angular_limit_is_respected(make) -> None:
     rng = np.random.default_rng(2)
@@ -73,17 +78,33 @@ def test_angular_limit_is_respected(make) -> None:
     assert np.max(np.abs(dxu[1])) >= 0.99  # the limit is reached, so it was really enforced
 
 
-def test_target_behind_turns_at_the_limit_not_twice_it() -> None:
+def test_heading_mapping_is_unclipped_by_default_as_the_reference() -> None:
     poses = np.array([[0.0], [0.0], [0.0]])
-    dxu = create_si_to_uni_dynamics()(np.array([[-0.1], [0.001]]), poses)
+    dxi = np.array([[-0.1], [0.001]])  # target behind, a little to the left
+    dxu = create_si_to_uni_dynamics()(dxi, poses)
     assert dxu[0, 0] == pytest.approx(-0.1)
-    assert dxu[1, 0] == pytest.approx(np.pi)  # the reference would ask for almost 2 pi
+    # The reference's limit * atan2(0.001, -0.1) / (pi / 2): almost 2 pi.
+    assert dxu[1, 0] == pytest.approx(np.pi * np.arctan2(0.001, -0.1) / (np.pi / 2), rel=1e-15)
+    assert dxu[1, 0] > 6.2
+    clipped = create_si_to_uni_dynamics(clip_angular_velocity=True)(dxi, poses)
+    assert clipped[1, 0] == pytest.approx(np.pi)
 
 
-def test_backwards_mapping_reverses_for_a_target_behind() -> None:
+def test_classic_backwards_mapping_is_the_forward_mapping() -> None:
+    # The classic and v1.0.0 reference compute the forward mapping under this name.
+    rng = np.random.default_rng(3)
+    poses = random_poses(rng, 300)
+    dxi = rng.uniform(-0.2, 0.2, (2, 300))
+    backwards = create_si_to_uni_dynamics_with_backwards_motion(0.7, 2.0)(dxi, poses)
+    forwards = create_si_to_uni_dynamics(0.7, 2.0)(dxi, poses)
+    np.testing.assert_array_equal(backwards, forwards)
+    assert np.any(backwards[0] < 0) and np.max(np.abs(backwards[1])) > 2.0
+
+
+def test_reversing_mapping_reverses_for_a_target_behind() -> None:
     poses = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
     dxi = np.array([[-0.1, 0.1], [0.02, 0.02]])  # robot 0: behind and a bit left; 1: ahead
-    backwards = create_si_to_uni_dynamics_with_backwards_motion()(dxi, poses)
+    backwards = create_si_to_uni_dynamics_with_backwards_motion(reverse=True)(dxi, poses)
     forwards = create_si_to_uni_dynamics()(dxi, poses)
     assert backwards[0, 0] == pytest.approx(-0.1)
     # The back (heading pi) must swing clockwise towards the target at pi - 0.197 rad.
@@ -92,8 +113,8 @@ def test_backwards_mapping_reverses_for_a_target_behind() -> None:
     np.testing.assert_allclose(backwards[:, 1], forwards[:, 1])  # ahead: the same as forwards
 
 
-def test_backwards_mapping_reaches_a_goal_behind_without_turning_around() -> None:
-    si_to_uni = create_si_to_uni_dynamics_with_backwards_motion()
+def test_reversing_mapping_reaches_a_goal_behind_without_turning_around() -> None:
+    si_to_uni = create_si_to_uni_dynamics_with_backwards_motion(reverse=True)
     pose = np.array([[0.0], [0.0], [0.0]])
     goal = np.array([[-0.5], [0.1]])
     for _ in range(600):
