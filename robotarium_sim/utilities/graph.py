@@ -1,10 +1,16 @@
 """Graph Laplacians and neighbour queries of Robotarium scripts (``rps.utilities.graph``).
 
 Every Laplacian is ``L = D - A`` of a simple undirected graph: symmetric, integer-valued floats,
-rows summing to zero. Randomness comes only from the keyword ``rng`` (seed or Generator).
-Unlike the reference, ``topological_neighbors`` does not overwrite the diagonal of ``L``, agent
-indices are range-checked exactly, and the degenerate sizes (``N < 3`` for a cycle, ``N = 1``
-for a line) give the Laplacian of the simple graph they reduce to.
+rows summing to zero. The random graphs draw from numpy's global state in the classic
+reference's order by default (``np.random.seed`` reproduces the reference's graphs); the keyword
+``rng`` (seed or Generator) is the opt-in. V2.0.0's names ``completeGL``, ``cycleGL``,
+``lineGL`` are here too; the V2.0.0 module is :mod:`robotarium_sim.v2.utilities.graph`.
+
+Unlike the reference, ``topological_neighbors`` does not overwrite the diagonal of ``L`` (the
+classic one does; V2.0.0 copies the row, as here), agent indices are range-checked exactly, and
+the degenerate sizes (``N < 3`` for a cycle, ``N = 1`` for a line) give the Laplacian of the
+simple graph they reduce to (the classic reference returns matrices whose rows do not sum to
+zero there, e.g. ``cycle_GL(2) = [[2, -1], [-1, 2]]``; V2.0.0 refuses them).
 """
 
 from __future__ import annotations
@@ -13,7 +19,20 @@ from typing import Any
 
 import numpy as np
 
-from robotarium_sim.utilities.misc import RngLike, _count, _index, _matrix, _real, as_generator
+from robotarium_sim.utilities.misc import _count, _index, _matrix, _real
+from robotarium_sim.utilities.random_draws import RandomLike, RandomSource, random_source
+
+__all__ = [
+    "completeGL",
+    "cycleGL",
+    "cycle_GL",
+    "delta_disk_neighbors",
+    "lineGL",
+    "np",
+    "randomGL",
+    "random_connectedGL",
+    "topological_neighbors",
+]
 
 
 def _positive_count(name: str, value: Any) -> int:
@@ -71,16 +90,20 @@ def completeGL(N: int) -> np.ndarray:
 
 
 def _random_extra_edges(
-    gen: np.random.Generator, laplacian: np.ndarray, count: int
+    draws: RandomSource, laplacian: np.ndarray, count: int
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Up to ``count`` distinct non-edges of ``laplacian`` drawn uniformly, as index arrays."""
+    """Up to ``count`` distinct non-edges of ``laplacian`` drawn uniformly, as index arrays.
+
+    The candidates are the strict upper triangle's zeros in row-major order and the chosen ones
+    the first of one permutation of them, the reference's draw.
+    """
     rows, cols = np.nonzero(np.triu(laplacian == 0, k=1))
     take = min(count, rows.size)
-    chosen = gen.permutation(rows.size)[:take]
+    chosen = draws.permutation(rows.size)[:take]
     return rows[chosen], cols[chosen]
 
 
-def random_connectedGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
+def random_connectedGL(v: int, e: int, *, rng: RandomLike = None) -> np.ndarray:
     """Laplacian of a random connected graph with ``v`` nodes and ``(v - 1) + e`` edges.
 
     A random spanning tree (node ``i`` joins a uniformly drawn node ``j < i``) is extended by
@@ -92,7 +115,9 @@ def random_connectedGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
         Number of nodes, positive.
     e : int
         Number of edges beyond the spanning tree, non-negative.
-    rng : None, int or numpy.random.Generator, keyword-only
+    rng : None, int, numpy.random.Generator or numpy.random.RandomState, keyword-only
+        ``None`` (default) draws from numpy's global state as the reference does (one integer
+        per node, then one permutation if ``e > 0``); a seed or Generator is the opt-in.
 
     Returns
     -------
@@ -100,16 +125,18 @@ def random_connectedGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
     """
     n = _positive_count("v", v)
     extra = _count("e", e)
-    gen = as_generator(rng)
+    draws = random_source(rng)
     children = np.arange(1, n)
-    # Each child i joins a uniform earlier node, so the tree is connected.
-    parents = gen.integers(0, children) if n > 1 else children
+    # One scalar draw per node, in order, as the reference (a vectorised draw may differ).
+    parents = np.array([int(draws.randint(0, i)) for i in children], dtype=int)
     tree = _laplacian_from_edges(n, children, parents)
-    rows, cols = _random_extra_edges(gen, tree, extra)
+    if extra == 0 or n < 3:
+        return tree  # no permutation drawn, as the reference (nothing is missing below 3)
+    rows, cols = _random_extra_edges(draws, tree, extra)
     return tree + _laplacian_from_edges(n, rows, cols)
 
 
-def randomGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
+def randomGL(v: int, e: int, *, rng: RandomLike = None) -> np.ndarray:
     """Laplacian of a random graph with ``v`` nodes and ``min(e, v (v - 1) / 2)`` edges.
 
     The edges are drawn uniformly without replacement; the graph may be disconnected.
@@ -120,7 +147,10 @@ def randomGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
         Number of nodes, positive.
     e : int
         Number of edges, non-negative.
-    rng : None, int or numpy.random.Generator, keyword-only
+    rng : None, int, numpy.random.Generator or numpy.random.RandomState, keyword-only
+        ``None`` (default) draws from numpy's global state as the classic reference does (one
+        permutation of the ``v (v - 1) / 2`` pairs, even for ``e = 0``); a seed or Generator is
+        the opt-in.
 
     Returns
     -------
@@ -128,8 +158,8 @@ def randomGL(v: int, e: int, *, rng: RngLike = None) -> np.ndarray:
     """
     n = _positive_count("v", v)
     count = _count("e", e)
-    gen = as_generator(rng)
-    rows, cols = _random_extra_edges(gen, np.zeros((n, n)), count)
+    draws = random_source(rng)
+    rows, cols = _random_extra_edges(draws, np.zeros((n, n)), count)
     return _laplacian_from_edges(n, rows, cols)
 
 
