@@ -56,6 +56,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--video", action="store_true", help="also write the MP4s (outputs.video)")
     _add_set(run)
+    _add_force(run)
     run.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
 
     validate = commands.add_parser(
@@ -66,6 +67,7 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     validate.add_argument("scenario", help="the scenario YAML file")
     _add_set(validate)
+    _add_force(validate)
     validate.add_argument(
         "--print",
         dest="print_resolved",
@@ -96,6 +98,16 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     sweep.add_argument("--out", metavar="DIR", help="sweep directory (default sweeps/<name>)")
     sweep.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
+    _add_force(sweep)
+
+    check = commands.add_parser(
+        "check",
+        help="say whether a run directory is complete, and what is missing if not",
+        description="Read a run directory's marker (results.json) and the files it lists: "
+        "exit 0 when the run is complete with every file there, 1 otherwise (stopped during "
+        "a phase, interrupted, failed, files missing), printing one line per directory.",
+    )
+    check.add_argument("runs", nargs="+", metavar="DIR", help="run directories")
 
     evidence = commands.add_parser(
         "evidence",
@@ -108,6 +120,15 @@ def _build_parser() -> argparse.ArgumentParser:
     evidence.add_argument("sweeps", nargs="+", metavar="DIR", help="sweep directories")
     evidence.add_argument("--out", metavar="DIR", default="evidence", help="output directory")
     return parser
+
+
+def _add_force(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="go beyond this machine's resource limits on purpose (memory estimate; sweeps: "
+        "the number of variants)",
+    )
 
 
 def _add_set(parser: argparse.ArgumentParser) -> None:
@@ -128,11 +149,11 @@ def _problems(source: str, problems: Sequence[str]) -> int:
     return 2
 
 
-def _load_plan(path: str, overrides: Sequence[str]) -> Plan:
+def _load_plan(path: str, overrides: Sequence[str], force: bool = False) -> Plan:
     from robotarium_experiments.plan import build_plan
     from robotarium_experiments.scenario import load_scenario
 
-    return build_plan(load_scenario(path, overrides))
+    return build_plan(load_scenario(path, overrides), force=force)
 
 
 def _summary(plan: Plan) -> str:
@@ -158,10 +179,11 @@ def _summary(plan: Plan) -> str:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from robotarium_experiments.resources import describe, estimate
     from robotarium_experiments.scenario import ScenarioError, dump_scenario
 
     try:
-        plan = _load_plan(args.scenario, args.overrides)
+        plan = _load_plan(args.scenario, args.overrides, args.force)
     except ScenarioError as error:
         return _problems(args.scenario, error.problems)
     for warning in plan.warnings:
@@ -169,7 +191,7 @@ def _validate(args: argparse.Namespace) -> int:
     if args.print_resolved:
         print(dump_scenario(plan.scenario), end="")
     else:
-        print(f"{args.scenario}: ok ({_summary(plan)})")
+        print(f"{args.scenario}: ok ({_summary(plan)}; {describe(estimate(plan.scenario))})")
     return 0
 
 
@@ -184,7 +206,7 @@ def _run(args: argparse.Namespace) -> int:
         overrides.append("outputs.video=true")
     # Everything is checked before the run directory exists.
     try:
-        plan = _load_plan(args.scenario, overrides)
+        plan = _load_plan(args.scenario, overrides, args.force)
     except ScenarioError as error:
         return _problems(args.scenario, error.problems)
     if args.out is not None:
@@ -241,7 +263,7 @@ def _sweep(args: argparse.Namespace) -> int:
         return 2
     try:
         spec, base, _ = load_sweep(args.sweep)
-        variants = expand(spec, base)
+        variants = expand(spec, base, force=args.force)
     except SweepError as error:
         return _problems(args.sweep, error.problems)
     out = Path(args.out) if args.out is not None else Path("sweeps") / str(spec.name)
@@ -308,6 +330,15 @@ def _run_script(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check(args: argparse.Namespace) -> int:
+    from robotarium_experiments.run_directory import inspect_run
+
+    found = [inspect_run(d) for d in args.runs]
+    for inspection in found:
+        print(inspection.describe())
+    return 0 if all(i.complete for i in found) else 1
+
+
 def _evidence(args: argparse.Namespace) -> int:
     from robotarium_experiments.sweep.evidence import write_evidence
 
@@ -344,6 +375,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _sweep(args)
     if args.command == "evidence":
         return _evidence(args)
+    if args.command == "check":
+        return _check(args)
     raise AssertionError(f"unhandled command {args.command!r}")  # argparse guarantees choices
 
 

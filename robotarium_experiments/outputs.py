@@ -131,6 +131,11 @@ def check_out_dir(path: str | Path) -> list[str]:
     if p.exists() and not p.is_dir():
         return [f"--out {path}: exists and is not a directory"]
     if p.is_dir() and any(p.iterdir()):
+        if (p / "results.json").is_file():
+            from robotarium_experiments.run_directory import inspect_run
+
+            found = inspect_run(p).describe()
+            return [f"--out {path}: exists and is not empty: it holds a run ({found})"]
         return [f"--out {path}: exists and is not empty"]
     return []
 

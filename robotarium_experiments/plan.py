@@ -29,6 +29,7 @@ from coverage_policies.policies import (
 )
 from coverage_policies.response import DEFAULT_GIVE_UP, poisson_arrivals
 from coverage_policies.targets import sample_targets
+from robotarium_experiments.resources import check_resources
 from robotarium_experiments.scenario import TESTBED_BACKENDS, DensitySpec, Scenario, ScenarioError
 from robotarium_sim.backends.kinematic import discs_overlapping
 from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY, TIME_STEP
@@ -256,8 +257,13 @@ def _warnings(scenario: Scenario, speeds: FloatArray, poses: FloatArray) -> list
     return out
 
 
-def build_plan(scenario: Scenario) -> Plan:
-    """Resolve ``scenario``; `ScenarioError` for anything that would fail a run."""
+def build_plan(scenario: Scenario, *, force: bool = False) -> Plan:
+    """Resolve ``scenario``; `ScenarioError` for anything that would fail a run.
+
+    First of all, before any per-robot array exists, the run's memory estimate is checked
+    against this machine (`check_resources`; ``force`` skips that check).
+    """
+    check_resources(scenario, force=force)
     speeds, gains = resolve_speeds(scenario)
     n = speeds.size
     problems: list[str] = []

@@ -383,8 +383,10 @@ def check_results(data: Any) -> list[str]:
         return problems
     if data["schema_version"] != SCHEMA_VERSION:
         problems.append(f"schema_version: must be {SCHEMA_VERSION}")
-    if data["status"] not in ("complete", "interrupted", "failed"):
-        problems.append("status: must be 'complete', 'interrupted' or 'failed'")
+    if data["status"] not in ("running", "complete", "interrupted", "failed"):
+        problems.append("status: must be 'running', 'complete', 'interrupted' or 'failed'")
+    if data["status"] == "running" and not isinstance(data.get("phase"), str):
+        problems.append("phase: a running run names its phase")
     if data["interrupted"] != (data["status"] == "interrupted"):
         problems.append("interrupted: must be true exactly when status is 'interrupted'")
     robots = data["robots"]

@@ -43,13 +43,17 @@ class RunState:
     #: Warnings found while running (a controller that did not converge), after the plan's.
     warnings: list[str] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
-    status: str = "complete"
+    #: ``running`` until the last write; then ``complete``, ``interrupted`` or ``failed``.
+    status: str = "running"
+    #: The phase being run (results.json names it while the run is ``running``).
+    phase: str | None = None
     stopped_during: str | None = None
     error: str | None = None
     written_trajectories: tuple[str, ...] = ()
     written_targets: bool = False
     response_events: dict[str, ResponseEvents] | None = None
     written_response: tuple[tuple[str, str], ...] = ()
+    written_tables: bool = False
 
     def response_runs(self) -> tuple[tuple[str, str], ...]:
         """``(policy, mode)`` of every finished response run, by policy."""
@@ -79,6 +83,7 @@ def build_results(state: RunState) -> dict[str, Any]:
         "scenario": sc.run_name,
         "status": state.status,
         "interrupted": state.status == "interrupted",
+        "phase": state.phase if state.status == "running" else None,
         "stopped_during": state.stopped_during,
         "error": state.error,
         "backend": sc.backend.kind,
@@ -124,8 +129,12 @@ def build_results(state: RunState) -> dict[str, Any]:
             "trajectories": "trajectories.npz" if state.written_trajectories else None,
             "targets": "targets.npz" if state.written_targets else None,
             "response": "response.npz" if state.written_response else None,
-            "tables": ["tables.md", "table1.csv", "table2.csv"]
-            + (["response.csv"] if sc.response is not None else []),
+            "tables": (
+                ["tables.md", "table1.csv", "table2.csv"]
+                + (["response.csv"] if sc.response is not None else [])
+                if state.written_tables
+                else []
+            ),
         },
         "warnings": list(plan.warnings) + list(state.warnings),
         "notes": list(state.notes) + list(state.failures),
@@ -289,9 +298,26 @@ def write_response(path: Path, state: RunState) -> None:
     atomic_write_npz(path, arrays)
 
 
+def mark_phase(state: RunState, phase: str) -> None:
+    """Enter ``phase``: results.json says ``running`` in it (the run directory's marker)."""
+    state.phase = phase
+    atomic_write_json(state.directory / "results.json", build_results(state))
+
+
 def write_state(state: RunState) -> None:
-    """Write results.json, tables and (once per change) trajectories.npz, targets.npz and
-    response.npz."""
+    """Write (once per change) trajectories.npz, targets.npz and response.npz, then the
+    tables, then results.json last, so every file it lists is on disk before it."""
+    write_outputs(state)
+    write_marker(state)
+
+
+def write_marker(state: RunState) -> None:
+    """results.json from ``state`` (the run directory's marker: see `run_directory`)."""
+    atomic_write_json(state.directory / "results.json", build_results(state))
+
+
+def write_outputs(state: RunState) -> None:
+    """Everything of `write_state` but results.json."""
     d = state.directory
     plan = state.plan
     if plan.scenario.outputs.trajectories and state.outcomes:
@@ -306,6 +332,5 @@ def write_state(state: RunState) -> None:
     if runs and runs != state.written_response:
         write_response(d / "response.npz", state)
         state.written_response = runs
-    results = build_results(state)
-    atomic_write_json(d / "results.json", results)
-    write_tables(d, results)
+    state.written_tables = True  # the tables list themselves
+    write_tables(d, build_results(state))

@@ -37,7 +37,14 @@ from robotarium_experiments.provenance import PhaseTimer, now_iso, provenance
 from robotarium_experiments.rendering import render_figures, render_videos
 from robotarium_experiments.response_phase import respond, response_line
 from robotarium_experiments.results import PolicyOutcome
-from robotarium_experiments.run_state import RunState, build_results, write_state
+from robotarium_experiments.run_state import (
+    RunState,
+    build_results,
+    mark_phase,
+    write_marker,
+    write_outputs,
+    write_state,
+)
 from robotarium_experiments.scenario import dump_scenario
 
 #: Exit codes of a run.
@@ -170,7 +177,13 @@ def execute(
         progress.warn(warning)
     phase = "policies"
     error: BaseException | None = None
+
+    def enter(name: str) -> str:
+        mark_phase(state, name)
+        return name
+
     try:
+        phase = enter("policies")
         for policy in plan.policies:
             observer = progress.policy(policy.name, sc.stop.max_steps, sc.stop.tolerance)
             with timer.phase(f"policy:{policy.name}"):
@@ -181,27 +194,28 @@ def execute(
             if warning is not None:
                 state.warnings.append(warning)
                 progress.warn(warning)
-        phase = "targets"
+        phase = enter("targets")
         with timer.phase("targets"):
             _score_all(state, progress)
         if sc.response is not None:
             # The coverage results go to disk before the long response phase, then again.
-            phase = "write"
+            phase = enter("write")
             with timer.phase("write"):
                 write_state(state)
-            phase = "response"
+            phase = enter("response")
             _respond_all(state, progress, timer)
-        phase = "write"
+        phase = enter("write")
         with timer.phase("write"):
             write_state(state)
         if sc.outputs.figures:
-            phase = "figures"
+            phase = enter("figures")
             with timer.phase("figures"):
                 render_figures(state, progress)
         if want_video:
-            phase = "video"
+            phase = enter("video")
             with timer.phase("video"):
                 render_videos(state, progress)
+        state.status = "complete"
     except KeyboardInterrupt:
         state.status, state.stopped_during = "interrupted", phase
         progress.note(f"interrupted during {phase}; writing what finished")
@@ -218,9 +232,12 @@ def execute(
         state.error = f"{type(exc).__name__}: {exc}"
         atomic_write_text(d / "error.txt", traceback.format_exc())
         error = exc
+    # The files, provenance.json, then results.json with the final status: last of all, so
+    # a directory whose results.json is final holds everything it lists.
     with timer.phase("write"):
-        write_state(state)
+        write_outputs(state)
     write_provenance(state.status)
+    write_marker(state)
     if error is not None:
         raise error
     if state.status == "interrupted":

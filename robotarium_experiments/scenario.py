@@ -705,6 +705,30 @@ def validate_data(data: Any, *, default_name: str | None = None) -> Scenario:
     return scenario
 
 
+#: Scenario and sweep files larger than this are refused before parsing, bytes. The bundled
+#: ones are about 3 kB; nothing a scenario can say needs a megabyte.
+MAX_FILE_BYTES = 1 << 20
+
+
+def read_limited_text(path: Path, limit: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of ``path`` if it holds at most ``limit`` bytes (reading no more than
+    ``limit + 1``, so ``/dev/zero`` or a huge file costs nothing); `ScenarioError` otherwise."""
+    try:
+        with open(path, "rb") as handle:
+            data = handle.read(limit + 1)
+    except OSError as error:
+        raise ScenarioError([f"cannot read: {error}"]) from None
+    if len(data) > limit:
+        raise ScenarioError(
+            [f"is larger than {limit:,} bytes (the limit for a scenario or sweep file): refused "
+             "before parsing"]
+        )  # fmt: skip
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ScenarioError([f"cannot read: {error}"]) from None
+
+
 def read_scenario_data(path: str | Path) -> Any:
     """The parsed YAML of a scenario file; `ScenarioError` if missing or unreadable.
 
@@ -714,11 +738,7 @@ def read_scenario_data(path: str | Path) -> Any:
         raise ScenarioError(["scenario file not found"])
     if p.is_dir():
         raise ScenarioError(["is a directory, not a scenario file"])
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        raise ScenarioError([f"cannot read: {error}"]) from None
-    return parse_yaml(text)
+    return parse_yaml(read_limited_text(p))
 
 
 def load_scenario(path: str | Path, overrides: Sequence[str] = ()) -> Scenario:

@@ -107,14 +107,58 @@ def test_random_sample_is_seeded_and_without_replacement(tmp_path: Path) -> None
         ("mode: random\nvary:\n  robots.count: [3]\n", "samples: required when mode is 'random'"),
         ("vary:\n  robots.count: [3, 3]\n", "vary.robots.count[1]: 3 is listed twice"),
         ("seeds: [1, 1]\n", "seeds: a seed is listed twice"),
-        ("seeds: 0\n", "seeds"),
+        ("seeds: 0\n", "seeds: must be a count >= 1 (or a list of seeds >= 0), got 0"),
+        ("seeds: [3, -1]\n", "seeds[1]: must be >= 0, got -1"),
+        ("seeds: many\n", "seeds: must be a count >= 1 or a list of seeds >= 0, got 'many'"),
         ("vary:\n  robots.count: []\n", "vary.robots.count"),
+        (
+            "seeds: 2\nseed_field: robots.speeds\n",
+            "seed_field: 'robots.speeds' is not a seed; the seeds go into one of seed, "
+            "robots.initial.seed, targets.seed, response.seed",
+        ),
+        (
+            "target_count: 77\n",
+            "target_count: 77 is not among the base's targets.counts [400], so no run would "
+            "score it",
+        ),
     ],
 )
 def test_bad_sweep_files_name_the_field(tmp_path: Path, body: str, message: str) -> None:
     with pytest.raises(SweepError) as caught:
         load_sweep(write_sweep(tmp_path, body))
     assert any(message in p for p in caught.value.problems), caught.value.problems
+
+
+def test_no_pydantic_codes_in_sweep_messages(tmp_path: Path) -> None:
+    with pytest.raises(SweepError) as caught:
+        load_sweep(write_sweep(tmp_path, "seeds: [3, -1]\nsamples: 0\n"))
+    assert not [p for p in caught.value.problems if "constrained" in p or "list[" in p]
+
+
+def test_target_count_must_be_in_every_varied_list_of_counts(tmp_path: Path) -> None:
+    path = tmp_path / "counts.yaml"
+    path.write_text(
+        f"base: {SCENARIOS / 'paper.yaml'}\ntarget_count: 1000\n"
+        "vary:\n  targets.counts: [[1000], [500, 600]]\n"
+    )
+    with pytest.raises(SweepError) as caught:
+        load_sweep(path)
+    assert caught.value.problems == [
+        "target_count: 1000 is not among vary.targets.counts[1] [500, 600], so no run would "
+        "score it"
+    ]
+
+
+def test_a_base_that_is_a_sweep_file_is_one_error(tmp_path: Path) -> None:
+    own = tmp_path / "self.yaml"
+    own.write_text("base: self.yaml\nseeds: 2\n")
+    with pytest.raises(SweepError) as caught:
+        load_sweep(own)
+    assert caught.value.problems == ["base: 'self.yaml' is this sweep file itself, not a scenario"]
+    other = tmp_path / "other.yaml"
+    other.write_text("base: self.yaml\n")
+    with pytest.raises(SweepError, match=r"self.yaml is a sweep file \(it has a base of its own\)"):
+        load_sweep(other)
 
 
 def test_bad_sweep_file_through_cli_exits_2(tmp_path: Path, capsys) -> None:
@@ -217,3 +261,21 @@ def test_bad_variants_are_recorded_and_the_rest_finish(tmp_path: Path, capsys) -
     summary = (out / "summary.md").read_text()
     assert "2 of 6 variants done, 4 failed" in summary
     assert "## Failed variants (4)" in summary
+
+
+def test_an_incomplete_stored_run_is_set_aside_and_run_again(tmp_path: Path, capsys) -> None:
+    spec, variants = load(write_sweep(tmp_path, "seeds: 2\n"))
+    out = tmp_path / "sweep"
+    assert run_sweep(spec, variants, out, serial=True, quiet=True).exit_code == 0
+    first = variants[0].id
+    before = means(out)[first]
+    results = json.loads((out / "runs" / first / "results.json").read_text())
+    results.update(status="running", phase="figures")  # as a run killed there leaves it
+    (out / "runs" / first / "results.json").write_text(json.dumps(results))
+    assert done_ids(out) == {variants[1].id}
+    again = run_sweep(spec, variants, out, serial=True, quiet=False)
+    assert again.ran == [first] and again.skipped == [variants[1].id]
+    err = capsys.readouterr().err
+    assert "incomplete: the run stopped during its figures phase: moved to incomplete/" in err
+    assert (out / "incomplete" / first / "results.json").is_file()  # nothing deleted
+    assert means(out)[first] == before

@@ -6,6 +6,8 @@ Layout of a sweep directory::
     sweep.yaml              the sweep file as given
     variants.json           every variant: id, overrides, validation error
     runs/<variant-id>/      one complete run (results.json, scenario.yaml, ...); present = done
+    incomplete/<variant-id>/   a run found incomplete on a start (its results.json is not
+                            final or a file it lists is missing), set aside and run again
     failures/<variant-id>.json   {variant, overrides, error, traceback} of a failed variant
     summary.md, summary.csv, summary.png, runs.csv   the statistics (`stats.write_summary`)
 
@@ -27,13 +29,14 @@ from pathlib import Path
 from typing import Any
 
 from robotarium_experiments.outputs import atomic_write_json, atomic_write_text, to_jsonable
+from robotarium_experiments.run_directory import RunInspection, inspect_run
 from robotarium_experiments.sweep.expand import Variant
 
 #: Prefix of the temporary directories of runs being written, under runs/.
 TMP_PREFIX = ".tmp-"
 #: What a sweep directory holds (besides the temporary files of interrupted writes).
 SWEEP_ENTRIES = frozenset(
-    {"sweep.yaml", "variants.json", "runs", "failures"}
+    {"sweep.yaml", "variants.json", "runs", "failures", "incomplete"}
     | {"summary.md", "summary.csv", "summary.png", "runs.csv"}
 )
 
@@ -61,12 +64,36 @@ def failures_dir(directory: str | Path) -> Path:
     return Path(directory) / "failures"
 
 
-def done_ids(directory: str | Path) -> set[str]:
-    """Ids of the runs present (complete) in a sweep directory."""
+def _stored_runs(directory: str | Path) -> list[Path]:
     d = runs_dir(directory)
     if not d.is_dir():
-        return set()
-    return {p.name for p in d.iterdir() if p.is_dir() and not p.name.startswith(TMP_PREFIX)}
+        return []
+    return [p for p in d.iterdir() if p.is_dir() and not p.name.startswith(TMP_PREFIX)]
+
+
+def done_ids(directory: str | Path) -> set[str]:
+    """Ids of the complete runs in a sweep directory (by their results.json marker)."""
+    return {p.name for p in _stored_runs(directory) if inspect_run(p).complete}
+
+
+def set_aside_incomplete(directory: str | Path) -> list[RunInspection]:
+    """Move every run of ``runs/`` that is not complete into ``incomplete/`` (nothing is
+    deleted; a later run of the same variant replaces it in ``runs/``); returns what each
+    was."""
+    found = []
+    for p in _stored_runs(directory):
+        inspection = inspect_run(p)
+        if inspection.complete:
+            continue
+        target = Path(directory) / "incomplete" / p.name
+        n = 1
+        while target.exists():
+            n += 1
+            target = target.with_name(f"{p.name}-{n}")
+        target.parent.mkdir(exist_ok=True)
+        os.rename(p, target)
+        found.append(inspection)
+    return found
 
 
 def _fsync_dir(path: Path) -> None:

@@ -41,6 +41,7 @@ from robotarium_experiments.sweep.directory import (
     done_ids,
     prepare_directory,
     record_failure,
+    set_aside_incomplete,
     store_run,
 )
 from robotarium_experiments.sweep.expand import Variant
@@ -148,7 +149,8 @@ def _run_variant(data: dict[str, Any]) -> dict[str, Any]:
 
     start, started = time.perf_counter(), time.time()
     try:
-        plan = build_plan(validate_data(data))
+        # The sweep checked every variant's size when it was expanded (or was forced).
+        plan = build_plan(validate_data(data), force=True)
     except ScenarioError as error:
         # The problems on one line ("invalid scenario: a; b"), not ScenarioError's lines.
         raise ValueError("invalid scenario: " + "; ".join(error.problems)) from None
@@ -237,6 +239,8 @@ def run_sweep(
         removed = prepare_directory(d, variants, sweep_text)
         for note in notes:
             log(note)
+        for found in set_aside_incomplete(d):
+            log(f"{found.describe()}: moved to incomplete/, to be run again")
         if removed:
             log(f"removed {len(removed)} unfinished files left by an earlier start")
         if not _run_pending(variants, d, done, client, log, report, on_result, serial):

@@ -11,7 +11,13 @@ from typing import Any
 
 import numpy as np
 
-from robotarium_experiments.scenario import ScenarioError, apply_overrides, validate_data
+from robotarium_experiments.resources import MAX_VARIANTS, check_resources
+from robotarium_experiments.scenario import (
+    Scenario,
+    ScenarioError,
+    apply_overrides,
+    validate_data,
+)
 from robotarium_experiments.sweep.schema import SweepError, SweepSpec, override_strings
 
 #: Readable prefixes are cut to this length; the hash keeps ids distinct.
@@ -62,6 +68,25 @@ def variant_id(data: dict[str, Any], overrides: dict[str, Any], seed_field: str)
     return f"{_prefix(overrides, seed_field)}-{digest}"
 
 
+def _check_size(
+    scenario: Scenario, overrides: dict[str, Any], spec: SweepSpec, force: bool
+) -> None:
+    """SweepError if the variant would not fit in memory, naming the sweep's field that set
+    the large value (a ``vary`` key, else ``fixed`` or the base)."""
+    try:
+        check_resources(scenario, force=force)
+    except ScenarioError as exc:
+        (problem,) = exc.problems
+        field = problem.split(":", 1)[0]
+        if field in spec.vary:
+            where = f"vary.{field} = {overrides[field]!r}"
+        elif field in spec.fixed:
+            where = f"fixed.{field}"
+        else:
+            where = f"base: {field}"
+        raise SweepError([f"{where}: {problem.split(': ', 1)[1]}"]) from None
+
+
 def combinations(spec: SweepSpec) -> list[dict[str, Any]]:
     """The combinations of ``vary``: the whole grid, or ``samples`` of them drawn without
     replacement with ``sample_seed`` (in grid order)."""
@@ -84,19 +109,33 @@ def combinations(spec: SweepSpec) -> list[dict[str, Any]]:
     return [grid[int(i)] for i in picked]
 
 
-def expand(spec: SweepSpec, base: dict[str, Any]) -> list[Variant]:
+def expand(spec: SweepSpec, base: dict[str, Any], *, force: bool = False) -> list[Variant]:
     """Every variant of the sweep: each combination of ``vary`` crossed with each seed.
 
     Parameters
     ----------
     spec : the sweep.
     base : the base scenario data with ``fixed`` applied (from `load_sweep`).
+    force : skip the resource checks (more than `MAX_VARIANTS` variants, a variant too
+        large for this machine's memory).
 
     Raises
     ------
     SweepError
-        Two variants come out as the same scenario, or too many samples are asked for.
+        Two variants come out as the same scenario, too many samples are asked for, there
+        are more than `MAX_VARIANTS` variants, or a variant would not fit in memory (naming
+        the sweep's field that makes it so).
     """
+    count = spec.variant_count
+    if count > MAX_VARIANTS and not force:
+        field = "seeds" if spec.seed_count > MAX_VARIANTS or not spec.vary else "vary"
+        raise SweepError(
+            [
+                f"{field}: the sweep has {count:,} variants, more than the limit of "
+                f"{MAX_VARIANTS:,} (each a run to do and a scenario held in memory); --force "
+                "runs it anyway"
+            ]
+        )
     seeds = spec.seed_list
     variants: list[Variant] = []
     seen: dict[str, int] = {}
@@ -115,8 +154,10 @@ def expand(spec: SweepSpec, base: dict[str, Any]) -> list[Variant]:
             data = {**data, "name": vid}
             error = None
             try:
-                validate_data(data)
+                scenario = validate_data(data)
             except ScenarioError as exc:
                 error = "ScenarioError: " + "; ".join(exc.problems)
+            else:
+                _check_size(scenario, overrides, spec, force)
             variants.append(Variant(id=vid, overrides=overrides, data=data, error=error))
     return variants

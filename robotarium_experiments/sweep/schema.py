@@ -26,9 +26,11 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from robotarium_experiments.scenario import (
     PolicyName,
     ScenarioError,
+    TargetsSpec,
     apply_overrides,
     format_validation_error,
     parse_yaml,
+    read_limited_text,
     read_scenario_data,
 )
 
@@ -107,6 +109,19 @@ class SweepSpec(BaseModel):
         return list(range(self.seeds)) if isinstance(self.seeds, int) else list(self.seeds)
 
     @property
+    def seed_count(self) -> int:
+        """How many seeds (1 when the sweep does not vary them), without listing them."""
+        if self.seeds is None:
+            return 1
+        return self.seeds if isinstance(self.seeds, int) else len(self.seeds)
+
+    @property
+    def variant_count(self) -> int:
+        """How many variants the sweep expands into."""
+        drawn = self.samples if self.mode == "random" and self.samples else self.combinations
+        return drawn * self.seed_count
+
+    @property
     def combinations(self) -> int:
         """How many combinations the grid of ``vary`` has (1 if nothing varies)."""
         return math.prod(len(v) for v in self.vary.values())
@@ -132,6 +147,32 @@ def override_strings(overrides: dict[str, Any]) -> list[str]:
     return [f"{key}={json.dumps(value)}" for key, value in overrides.items()]
 
 
+#: Scenario fields that hold an integer seed: what ``seed_field`` may name.
+SEED_FIELDS = ("seed", "robots.initial.seed", "targets.seed", "response.seed")
+
+
+def _one_seeds_message(problems: list[str], seeds: Any) -> list[str]:
+    """``seeds`` is a count or a list: pydantic reports one problem per member of that union
+    (``seeds.constrained-int: ...``, ``seeds.list[constrained-int][1]: ...``). Keep the
+    ones of the form given, without pydantic's member names."""
+    out = [p for p in problems if not p.startswith("seeds.")]
+    if len(out) == len(problems):
+        return problems
+    members = [p.split(": ", 1) for p in problems if p.startswith("seeds.")]
+    if isinstance(seeds, list) and not isinstance(seeds, bool):
+        listed = [
+            (head.split("]", 1)[1], rest) for head, rest in members if head.startswith("seeds.list")
+        ]
+        out += [f"seeds{where}: {rest}" for where, rest in listed if where]
+        if not any(where for where, _ in listed):
+            out.append("seeds: must be a list of integers >= 0 with at least one seed")
+    elif isinstance(seeds, int) and not isinstance(seeds, bool):
+        out.append(f"seeds: must be a count >= 1 (or a list of seeds >= 0), got {seeds}")
+    else:
+        out.append(f"seeds: must be a count >= 1 or a list of seeds >= 0, got {seeds!r}")
+    return out
+
+
 def validate_sweep_data(data: Any, *, default_name: str) -> SweepSpec:
     """Validate a parsed sweep file; `SweepError` listing every problem."""
     if not isinstance(data, dict):
@@ -149,7 +190,7 @@ def validate_sweep_data(data: Any, *, default_name: str) -> SweepSpec:
                 problems.append(
                     line.replace("scenario", "sweep", 1) if head == "scenario" else line
                 )
-        raise SweepError(problems) from None
+        raise SweepError(_one_seeds_message(problems, data.get("seeds"))) from None
     if spec.name is None:
         spec = spec.model_copy(update={"name": default_name})
     return spec
@@ -175,13 +216,20 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
     if not p.is_file():
         raise SweepError(["sweep file not found" if not p.exists() else "is not a file"])
     try:
-        data = parse_yaml(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as error:
-        raise SweepError([f"cannot read: {error}"]) from None
-    except ScenarioError as error:  # YAML syntax or duplicate keys
+        data = parse_yaml(read_limited_text(p))
+    except ScenarioError as error:  # too large, unreadable, YAML syntax or duplicate keys
         raise SweepError(error.problems) from None
     spec = validate_sweep_data(data, default_name=p.stem)
+    if spec.seeds is not None and spec.seed_field not in SEED_FIELDS:
+        raise SweepError(
+            [
+                f"seed_field: {spec.seed_field!r} is not a seed; the seeds go into one of "
+                f"{', '.join(SEED_FIELDS)}"
+            ]
+        )
     base_path = (p.parent / spec.base).resolve()
+    if base_path == p.resolve():
+        raise SweepError([f"base: {spec.base!r} is this sweep file itself, not a scenario"])
     try:
         base = read_scenario_data(base_path)
     except ScenarioError as error:
@@ -190,6 +238,10 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
         base = {}
     if not isinstance(base, dict):
         raise SweepError([f"base: {base_path}: must be a mapping of sections"])
+    if "base" in base:
+        raise SweepError(
+            [f"base: {base_path} is a sweep file (it has a base of its own), not a scenario"]
+        )
     fixed = {**spec.fixed, **TASK_OUTPUTS}
     fixed.setdefault("outputs.trajectories", spec.trajectories)
     try:
@@ -198,8 +250,8 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
         raise SweepError([f"fixed: {m}" for m in error.problems]) from None
     # Every varied key must name a field; checked with each key's first value.
     probe = {key: values[0] for key, values in spec.vary.items()}
-    if spec.seed_list is not None:
-        probe[spec.seed_field] = spec.seed_list[0]
+    if spec.seeds is not None:  # the first seed, without listing them all
+        probe[spec.seed_field] = 0 if isinstance(spec.seeds, int) else spec.seeds[0]
     problems: list[str] = []
     for key, value in probe.items():
         try:
@@ -207,6 +259,23 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
         except ScenarioError as error:
             where = "seed_field" if key == spec.seed_field and key not in spec.vary else "vary"
             problems += [f"{where}: {m}" for m in error.problems]
+    problems += _target_count_problems(spec, base)
     if problems:
         raise SweepError(problems)
     return spec, base, base_path
+
+
+def _target_count_problems(spec: SweepSpec, base: dict[str, Any]) -> list[str]:
+    """``target_count`` must be scored in every variant: among the base's ``targets.counts``
+    (after ``fixed``) and each varied list of counts."""
+    if spec.target_count is None:
+        return []
+    targets = base.get("targets") if isinstance(base.get("targets"), dict) else {}
+    lists = {"the base's targets.counts": targets.get("counts", TargetsSpec().counts)}
+    for i, value in enumerate(spec.vary.get("targets.counts", [])):
+        lists[f"vary.targets.counts[{i}]"] = value
+    return [
+        f"target_count: {spec.target_count} is not among {where} {counts}, so no run would score it"
+        for where, counts in lists.items()
+        if not (isinstance(counts, list) and spec.target_count in counts)
+    ]
