@@ -235,6 +235,13 @@ def _run(args: argparse.Namespace) -> int:
         print(f"robotarium-sim: interrupted; partial results in {directory}", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as error:
+        if not (directory / "error.txt").is_file():  # failed before the run could start
+            print(
+                f"robotarium-sim: --out {directory}: cannot write the run directory: "
+                f"{type(error).__name__}: {error}",
+                file=sys.stderr,
+            )
+            return 2 if isinstance(error, OSError) else 1
         print(
             f"robotarium-sim: run failed: {type(error).__name__}: {error} (what finished, and "
             f"error.txt with the traceback, are in {directory})",

@@ -126,10 +126,16 @@ def atomic_write_npz(path: str | Path, arrays: Mapping[str, np.ndarray]) -> Path
 
 
 def check_out_dir(path: str | Path) -> list[str]:
-    """Problems with ``--out`` as a run directory (it may exist only if empty)."""
+    """Problems with ``--out`` as a run directory (it may exist only if empty, and it or the
+    nearest existing folder above it must be writable)."""
     p = Path(path)
     if p.exists() and not p.is_dir():
         return [f"--out {path}: exists and is not a directory"]
+    existing = p
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return [f"--out {path}: {existing} is not writable"]
     if p.is_dir() and any(p.iterdir()):
         if (p / "results.json").is_file():
             from robotarium_experiments.run_directory import inspect_run

@@ -558,6 +558,16 @@ class StrictLoader(yaml.SafeLoader):
         return self.construct_document(node)
 
 
+# YAML 1.2 booleans: only true and false. PyYAML's YAML 1.1 resolver also reads yes, no, on,
+# off, y and n as booleans (`figures: yes`); here they stay strings, which the schema refuses
+# where a bool is wanted ("must be true or false, got 'yes'").
+StrictLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag != "tag:yaml.org,2002:bool"]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
 StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789"))
 
 

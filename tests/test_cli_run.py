@@ -404,3 +404,42 @@ def test_resolved_scenario_repeats_the_run(tmp_path: Path) -> None:
     for name in a["policies"]:
         assert a["policies"][name]["final_poses"] == b["policies"][name]["final_poses"]
         assert a["policies"][name]["targets"] == b["policies"][name]["targets"]
+
+
+def test_an_unwritable_out_is_exit_2_naming_it(tmp_path: Path, monkeypatch, capsys) -> None:
+    import robotarium_experiments.runner as runner
+
+    def read_only(path, text):
+        raise PermissionError(13, "Read-only file system", str(path))
+
+    monkeypatch.setattr(runner, "atomic_write_text", read_only)
+    out = tmp_path / "ro"
+    assert main(["run", str(SCENARIOS / "two_robots.yaml"), "--out", str(out), *SMALL]) == 2
+    err = capsys.readouterr().err
+    assert f"--out {out}: cannot write the run directory: PermissionError" in err
+    assert "error.txt" not in err
+
+
+@pytest.mark.parametrize("delay", [0.3, 0.8, 1.5])
+def test_ctrl_c_at_any_moment_is_exit_130_without_a_traceback(delay: float) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = (
+        "import sys; from robotarium_experiments.entry import main; "
+        f"sys.argv = ['robotarium-sim', 'validate', {str(SCENARIOS / 'paper.yaml')!r}]; "
+        "sys.exit(main())"
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:  # it finished first: nothing to interrupt
+        assert b": ok (" in out
+        return
+    assert proc.returncode == 130, err
+    assert b"Traceback" not in err and err.strip().endswith(b"interrupted")
