@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 
-def checked_array(name: str, value: object, rows: int, columns: int | None = None) -> np.ndarray:
+def checked_array(
+    name: str, value: object, rows: int | tuple[int, ...], columns: int | None = None
+) -> np.ndarray:
     """Return ``value`` as a float array of shape ``(rows, N)``, or raise ``ValueError``.
 
     Parameters
@@ -14,8 +16,8 @@ def checked_array(name: str, value: object, rows: int, columns: int | None = Non
         Argument name used in the error message.
     value : array_like
         The argument.
-    rows : int
-        Required number of rows.
+    rows : int or tuple of int
+        Required number of rows, or the numbers accepted.
     columns : int, optional
         Required number of columns (``N`` of an argument checked before).
 
@@ -29,8 +31,10 @@ def checked_array(name: str, value: object, rows: int, columns: int | None = Non
         array = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name} must be a numeric array; got {type(value).__name__}") from error
-    expected = f"({rows}, {'N' if columns is None else columns})"
-    if array.ndim != 2 or array.shape[0] != rows:
+    accepted = (rows,) if isinstance(rows, int) else rows
+    n = "N" if columns is None else columns
+    expected = " or ".join(f"({r}, {n})" for r in accepted)
+    if array.ndim != 2 or array.shape[0] not in accepted:
         raise ValueError(f"{name} must have shape {expected}; got {array.shape}")
     if columns is not None and array.shape[1] != columns:
         raise ValueError(f"{name} must have shape {expected}; got {array.shape}")

@@ -1,11 +1,14 @@
 """Barrier certificates as callable objects: validate, build, solve, and brake on failure.
 
-A certificate never returns an unsafe nominal input. When the start is already unsafe (two
-certified points closer than the safety radius, or a point outside the boundary), or the QP
-fails or its answer violates a kept constraint by more than the tolerance, it returns zero
-velocity for every robot, counts the event in ``failures``, reports it to the testbed
-(:func:`robotarium_sim.events.report_barrier_failure`) and warns once per certificate with
-:class:`~robotarium_sim.barriers.failures.BarrierFailureWarning`.
+A certificate never returns an unsafe nominal input. When the QP is infeasible, or the solver
+fails, or its answer violates a kept constraint by more than the tolerance (or, opt-in, when
+the start is already unsafe), it returns zero velocity for every robot, counts the event in
+``failures``, reports it to the testbed (:func:`robotarium_sim.events.report_barrier_failure`,
+with the details) and warns with
+:class:`~robotarium_sim.barriers.failures.BarrierFailureWarning` ``"<name>: QP failed.
+Commanding zero velocities."`` (the V2 reference's words). The text is the same every time, so
+Python's default filter shows it once per calling line while ``catch_warnings(record=True)``
+sees every failure, as with the reference.
 
 Each certificate remembers its last answer and starts the next solve from it (a warm start,
 :mod:`robotarium_sim.barriers.solver`): the answers depend on the sequence of calls, but the
@@ -28,6 +31,7 @@ from robotarium_sim.barriers.qp import (
     build_si_barrier_qp_with_keys,
     scale_to_magnitude,
     si_pair_cutoff,
+    si_row_count,
     start_violation,
 )
 from robotarium_sim.barriers.solver import (
@@ -58,6 +62,31 @@ def checked_gain(name: str, value: float) -> float:
     if not (math.isfinite(number) and number > 0.0):
         raise ValueError(f"{name} must be finite and positive; got {value!r}")
     return number
+
+
+def checked_count(name: str, value: int) -> int:
+    """``value`` as a positive ``int``: ``TypeError`` if it is no integer, ``ValueError`` if
+    it is not positive, each naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer; got {type(value).__name__}")
+    if value <= 0:
+        raise ValueError(f"{name} must be positive; got {value!r}")
+    return int(value)
+
+
+def checked_obstacles(obstacles: object) -> np.ndarray:
+    """Obstacle points as a float array ``(2, M)``; ``None`` or an empty array give ``M = 0``."""
+    if obstacles is None:
+        return np.empty((2, 0))
+    try:
+        array = np.asarray(obstacles, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(
+            f"obstacles must be a numeric array (2, M); got {type(obstacles).__name__}"
+        ) from error
+    if array.size == 0:
+        return np.empty((2, 0))
+    return checked_array("obstacles", array, 2)
 
 
 def checked_boundary(boundary_points: object) -> np.ndarray:
@@ -118,27 +147,29 @@ class BarrierCertificate:
         self.last_result: QPResult | None = None
         self.last_residual = math.nan
         self.last_status = ""
-        self._warned = False
         self._memory: WarmStart | None = None
 
     def reset(self) -> None:
         """Forget the previous answer: the next call starts cold."""
         self._memory = None
 
-    def _brake(self, n: int, reason: str, stacklevel: int = 4) -> np.ndarray:
+    def _brake(
+        self, n: int, reason: str, stacklevel: int = 4, what: str = "QP failed"
+    ) -> np.ndarray:
         # stacklevel 4 points at the user's call through __call__ -> certify -> _brake.
         self.failures += 1
         self.last_status = reason
         self._memory = None
-        message = f"{self.name}: {reason}; commanding zero velocity to all {n} robots"
-        if not self._warned:
-            self._warned = True
-            warnings.warn(
-                message + " (further failures of this certificate are counted, not warned)",
-                BarrierFailureWarning,
-                stacklevel=stacklevel,
-            )
-        events.report_barrier_failure(message)
+        # Counted and reported before warning: a filter that turns warnings into errors must
+        # not lose the count.
+        events.report_barrier_failure(
+            f"{self.name}: {reason}; commanding zero velocity to all {n} robots"
+        )
+        warnings.warn(
+            f"{self.name}: {what}. Commanding zero velocities.",
+            BarrierFailureWarning,
+            stacklevel=stacklevel,
+        )
         return np.zeros((2, n))
 
     def _solve(self, problem: qpsolvers.Problem, keys: np.ndarray | None = None) -> QPResult:
@@ -176,12 +207,29 @@ class SingleIntegratorBarrierCertificate(BarrierCertificate):
     Parameters
     ----------
     barrier_gain, safety_radius, magnitude_limit : float
-        ``gamma``, ``r`` (between points) and the speed limit ``m`` (nominal columns are
-        scaled to it, and each component of the answer is bounded by it).
+        ``gamma``, ``r`` (between points) and the speed limit ``m``.
     boundary_points : array_like, shape (4,), optional
         ``[xmin, xmax, ymin, ymax]``; walls are certified when given.
     name : str
         The rps function name, for messages.
+    scale_nominal : bool
+        Scale nominal columns longer than ``m`` down to ``m`` before the QP (classic rps;
+        default).
+    box : bool
+        Bound every component of the answer by ``m`` (default). Without a box (classic rps)
+        the pruned QP is a relaxation: its answer is accepted only when no component exceeds
+        the speed its redundancy tests assumed, else the QP is rebuilt for a larger speed
+        (so the answer is always the all-pairs optimum).
+    octagon : array_like, shape (8,), optional
+        Per-robot speed octagon (:func:`~robotarium_sim.barriers.qp.v2_octagon`, V2 rps);
+        replaces the box.
+    unsafe_barrier_gain : float, optional
+        Gain of the pairs closer than ``r`` (classic ``..._certificate2``).
+    state_rows : tuple of int
+        Row counts accepted for ``x``: ``(2,)``, or ``(2, 3)`` to take poses too (only the
+        first two rows are used, as V2 rps does).
+    unchanged_below : int
+        With fewer robots than this the nominal input is returned unchanged (V2 rps: 2).
     """
 
     def __init__(
@@ -192,46 +240,104 @@ class SingleIntegratorBarrierCertificate(BarrierCertificate):
         magnitude_limit: float,
         boundary_points: object | None = None,
         name: str = "create_single_integrator_barrier_certificate",
+        scale_nominal: bool = True,
+        box: bool = True,
+        octagon: object | None = None,
+        unsafe_barrier_gain: float | None = None,
+        state_rows: tuple[int, ...] = (2,),
+        unchanged_below: int = 0,
     ) -> None:
         super().__init__(name)
         self.barrier_gain = checked_gain("barrier_gain", barrier_gain)
         self.safety_radius = checked_gain("safety_radius", safety_radius)
         self.magnitude_limit = checked_gain("magnitude_limit", magnitude_limit)
         self.boundary = None if boundary_points is None else checked_boundary(boundary_points)
-        #: Pairs farther apart than this can never constrain the QP (see .qp).
-        self.pair_cutoff = si_pair_cutoff(
-            self.barrier_gain, self.safety_radius, self.magnitude_limit
+        self.scale_nominal = bool(scale_nominal)
+        self.box = bool(box)
+        self.octagon = None if octagon is None else np.array(octagon, dtype=np.float64)
+        if self.octagon is not None and (
+            self.octagon.shape != (8,) or not np.all(np.isfinite(self.octagon) & (self.octagon > 0))
+        ):
+            raise ValueError(f"octagon must be 8 finite positive face offsets; got {octagon!r}")
+        self.unsafe_barrier_gain = (
+            None
+            if unsafe_barrier_gain is None
+            else checked_gain("unsafe_barrier_gain", unsafe_barrier_gain)
         )
+        self.state_rows = tuple(state_rows)
+        self.unchanged_below = int(unchanged_below)
+        #: The largest answer component the redundancy tests assume at first.
+        self.prune_speed = (
+            float(np.max(self.octagon[::2])) if self.octagon is not None else self.magnitude_limit
+        )
+        #: Pairs farther apart than this can never constrain the QP (see .qp).
+        self.pair_cutoff = si_pair_cutoff(self.barrier_gain, self.safety_radius, self.prune_speed)
+
+    @property
+    def bounded(self) -> bool:
+        """Whether the QP itself bounds every component of the answer (box or octagon)."""
+        return self.box or self.octagon is not None
 
     def __call__(self, dxi: np.ndarray, x: np.ndarray) -> np.ndarray:
         dxi = checked_array("dxi", dxi, 2)
-        x = checked_array("x", x, 2, dxi.shape[1])
-        return self.certify(dxi, x)
+        x = checked_array("x", x, self.state_rows, dxi.shape[1])
+        return self.certify(dxi, x[:2])
 
-    def certify(self, dxi: np.ndarray, x: np.ndarray) -> np.ndarray:
-        """:meth:`__call__` on validated float arrays ``(2, N)``."""
+    def certify(
+        self, dxi: np.ndarray, x: np.ndarray, fixed_points: np.ndarray | None = None
+    ) -> np.ndarray:
+        """:meth:`__call__` on validated float arrays ``(2, N)``.
+
+        ``fixed_points`` (2, M) are static obstacle points each robot keeps the safety radius
+        from (they have no velocity in the QP).
+        """
         self._start()
         n = x.shape[1]
+        if n < self.unchanged_below:
+            return np.array(dxi, dtype=np.float64)
         if n == 0:
             return np.zeros((2, 0))
         if self.brake_on_unsafe_start:
             violation = start_violation(x, self.safety_radius, self.boundary)
             if violation is not None:
-                return self._brake(n, f"unsafe start: {violation}")
-        problem, keys = build_si_barrier_qp_with_keys(
-            scale_to_magnitude(dxi, self.magnitude_limit),
-            x,
-            barrier_gain=self.barrier_gain,
-            safety_radius=self.safety_radius,
-            magnitude_limit=self.magnitude_limit,
-            boundary=self.boundary,
-            cutoff=self.pair_cutoff,
-        )
-        result = self._solve(problem, keys)
-        if not result.ok or result.x is None:
-            return self._brake(
-                n, f"QP not solved (status {result.status!r}, residual {result.residual:.2e})"
+                return self._brake(n, f"unsafe start: {violation}", what="unsafe start")
+        nominal = scale_to_magnitude(dxi, self.magnitude_limit) if self.scale_nominal else dxi
+        speed, cutoff = self.prune_speed, self.pair_cutoff
+        if not self.bounded:
+            top = float(np.max(np.abs(nominal)))
+            if top > speed:
+                speed, cutoff = top, si_pair_cutoff(self.barrier_gain, self.safety_radius, top)
+        complete = si_row_count(n, boundary=self.boundary is not None, octagon=False)
+        if fixed_points is not None:
+            complete += n * fixed_points.shape[1]
+        while True:
+            problem, keys = build_si_barrier_qp_with_keys(
+                nominal,
+                x,
+                barrier_gain=self.barrier_gain,
+                safety_radius=self.safety_radius,
+                magnitude_limit=self.magnitude_limit,
+                boundary=self.boundary,
+                cutoff=cutoff,
+                box=self.box,
+                octagon=self.octagon,
+                unsafe_barrier_gain=self.unsafe_barrier_gain,
+                prune_speed=speed,
+                fixed_points=fixed_points,
             )
+            result = self._solve(problem, keys)
+            if not result.ok or result.x is None:
+                return self._brake(
+                    n, f"QP failed (status {result.status!r}, residual {result.residual:.2e})"
+                )
+            if self.bounded or keys.size >= complete:
+                break
+            # No box: the rows dropped hold for answers within `speed` only (see .qp).
+            top = float(np.max(np.abs(result.x)))
+            if top <= speed:
+                break
+            speed = max(2.0 * speed, top)
+            cutoff = si_pair_cutoff(self.barrier_gain, self.safety_radius, speed)
         return result.x.reshape((2, n), order="F")
 
 
@@ -240,12 +346,23 @@ class ProjectedUnicycleBarrierCertificate:
 
     The unicycle inputs are mapped to the velocities of the points ``projection_distance``
     ahead, those are certified by ``si_certificate`` (whose safety radius is the one between
-    the points), and the result is mapped back with the angular limit clipped as in rps.
+    the points), and the result is mapped back with ``w`` clipped to
+    ``angular_velocity_limit`` (classic rps: pi; V2 rps: no clip, ``math.inf``).
+
+    With ``accepts_obstacles`` the call takes ``obstacles`` (2, M) points. By default they are
+    certified as extra single integrators with zero nominal velocity, as V2 rps does: the QP
+    gives them velocities too (they share the walls, the speed limit and pairs among
+    themselves), so the change it asks of a robot is about half of what a static obstacle
+    needs, and a robot driven at an obstacle comes much closer than the safety radius. With
+    ``static_obstacles`` they are fixed points each robot keeps the safety radius from.
 
     Attributes
     ----------
     si_certificate : SingleIntegratorBarrierCertificate
     projection_distance, angular_velocity_limit : float
+    unchanged_below : int
+        With fewer robots the nominal input is returned unchanged (V2 rps: 2).
+    accepts_obstacles : bool
     """
 
     def __init__(
@@ -254,10 +371,20 @@ class ProjectedUnicycleBarrierCertificate:
         *,
         projection_distance: float,
         angular_velocity_limit: float = np.pi,
+        unchanged_below: int = 0,
+        accepts_obstacles: bool = False,
+        static_obstacles: bool = False,
     ) -> None:
         self.si_certificate = si_certificate
         self.projection_distance = checked_gain("projection_distance", projection_distance)
-        self.angular_velocity_limit = checked_gain("angular_velocity_limit", angular_velocity_limit)
+        if not (float(angular_velocity_limit) > 0.0):  # inf allowed: no clip
+            raise ValueError(
+                f"angular_velocity_limit must be positive; got {angular_velocity_limit!r}"
+            )
+        self.angular_velocity_limit = float(angular_velocity_limit)
+        self.unchanged_below = int(unchanged_below)
+        self.accepts_obstacles = bool(accepts_obstacles)
+        self.static_obstacles = bool(static_obstacles)
 
     @property
     def name(self) -> str:
@@ -292,22 +419,47 @@ class ProjectedUnicycleBarrierCertificate:
         """Forget the previous answer (see :meth:`BarrierCertificate.reset`)."""
         self.si_certificate.reset()
 
-    def __call__(self, dxu: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def __call__(self, dxu: np.ndarray, x: np.ndarray, obstacles: object = None) -> np.ndarray:
+        if obstacles is not None and not self.accepts_obstacles:
+            raise TypeError(f"the certificate of {self.name} takes no obstacles argument")
         dxu = checked_array("dxu", dxu, 2)
         x = checked_array("x", x, 3, dxu.shape[1])
+        n = x.shape[1]
+        if n < self.unchanged_below:
+            return dxu.copy()
         points = project_ahead(x, self.projection_distance)
         dxi = point_velocity(dxu, x, self.projection_distance)
-        safe = self.si_certificate.certify(dxi, points)
+        fixed = checked_obstacles(obstacles)
+        if self.static_obstacles:
+            safe = self.si_certificate.certify(dxi, points, fixed)
+        else:
+            if fixed.shape[1]:
+                points = np.hstack((points, fixed))
+                dxi = np.hstack((dxi, np.zeros_like(fixed)))
+            safe = self.si_certificate.certify(dxi, points)[:, :n]
         return unicycle_for_point_velocity(
             safe, x, self.projection_distance, self.angular_velocity_limit
         )
 
 
 class WheelSpaceUnicycleBarrierCertificate(BarrierCertificate):
-    """``f(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)`` solving the V2 wheel-space QP.
+    """``f(dxu (2, N), poses (3, N), obstacles (2, M)) -> dxu_safe (2, N)`` on wheel speeds.
 
-    See :mod:`robotarium_sim.barriers.wheel_qp`. ``safety_radius`` is the radius between the
-    points ``projection_distance`` ahead.
+    Solves the differential-drive QP of :mod:`robotarium_sim.barriers.wheel_qp`.
+    ``safety_radius`` is the radius between the points ``projection_distance`` ahead (and
+    from those points to each obstacle point).
+
+    Parameters
+    ----------
+    magnitude_limit : float, optional
+        Bound on ``|v|`` (``None``: only the wheel limit, as classic rps).
+    boundary_points : array_like, shape (4,), optional
+        Walls when given.
+    max_num_robots, max_num_obstacle_points : int, optional
+        More robots or obstacle points raise ``ValueError`` (the classic reference
+        preallocates its matrices for these numbers and fails beyond them).
+    obstacles_required : bool
+        The call must pass ``obstacles`` (``barrier_certificates2.create_robust_barriers``).
     """
 
     def __init__(
@@ -316,19 +468,24 @@ class WheelSpaceUnicycleBarrierCertificate(BarrierCertificate):
         barrier_gain: float,
         safety_radius: float,
         projection_distance: float,
-        magnitude_limit: float,
+        magnitude_limit: float | None,
         boundary_points: object | None,
         wheel_radius: float,
         base_length: float,
         wheel_velocity_limit: float,
         disturbance: float,
-        name: str = "create_uni_barrier_certificate_with_boundary",
+        name: str = "create_unicycle_differential_drive_barrier_certificate_with_boundary",
+        max_num_robots: int | None = None,
+        max_num_obstacle_points: int | None = None,
+        obstacles_required: bool = False,
     ) -> None:
         super().__init__(name)
         self.barrier_gain = checked_gain("barrier_gain", barrier_gain)
         self.safety_radius = checked_gain("safety_radius", safety_radius)
         self.projection_distance = checked_gain("projection_distance", projection_distance)
-        self.magnitude_limit = checked_gain("magnitude_limit", magnitude_limit)
+        self.magnitude_limit = (
+            None if magnitude_limit is None else checked_gain("magnitude_limit", magnitude_limit)
+        )
         self.boundary = None if boundary_points is None else checked_boundary(boundary_points)
         self.wheel_radius = checked_gain("wheel_radius", wheel_radius)
         self.base_length = checked_gain("base_length", base_length)
@@ -336,6 +493,15 @@ class WheelSpaceUnicycleBarrierCertificate(BarrierCertificate):
         if not (math.isfinite(float(disturbance)) and float(disturbance) >= 0.0):
             raise ValueError(f"disturbance must be finite and non-negative; got {disturbance!r}")
         self.disturbance = float(disturbance)
+        self.max_num_robots = (
+            None if max_num_robots is None else checked_count("max_num_robots", max_num_robots)
+        )
+        self.max_num_obstacle_points = (
+            None
+            if max_num_obstacle_points is None
+            else checked_count("max_num_obstacle_points", max_num_obstacle_points)
+        )
+        self.obstacles_required = bool(obstacles_required)
         self._wheels = wheel_matrix(self.wheel_radius, self.base_length)
         self.pair_cutoff = wheel_pair_cutoff(
             barrier_gain=self.barrier_gain,
@@ -347,18 +513,32 @@ class WheelSpaceUnicycleBarrierCertificate(BarrierCertificate):
             disturbance=self.disturbance,
         )
 
-    def __call__(self, dxu: np.ndarray, x: np.ndarray) -> np.ndarray:
+    def __call__(self, dxu: np.ndarray, x: np.ndarray, obstacles: object = None) -> np.ndarray:
+        if obstacles is None and self.obstacles_required:
+            raise TypeError(
+                f"the certificate of {self.name} needs obstacles (2, M); pass np.empty(0) for none"
+            )
         dxu = checked_array("dxu", dxu, 2)
         x = checked_array("x", x, 3, dxu.shape[1])
+        fixed = checked_obstacles(obstacles)
         self._start()
         n = x.shape[1]
+        if self.max_num_robots is not None and n > self.max_num_robots:
+            raise ValueError(f"x has {n} robots; more than max_num_robots={self.max_num_robots}")
+        if self.max_num_obstacle_points is not None and fixed.shape[1] > (
+            self.max_num_obstacle_points
+        ):
+            raise ValueError(
+                f"obstacles has {fixed.shape[1]} points; more than "
+                f"max_num_obstacle_points={self.max_num_obstacle_points}"
+            )
         if n == 0:
             return np.zeros((2, 0))
         points = project_ahead(x, self.projection_distance)
         if self.brake_on_unsafe_start:
             violation = start_violation(points, self.safety_radius, self.boundary)
             if violation is not None:
-                return self._brake(n, f"unsafe start: {violation}", stacklevel=3)
+                return self._brake(n, f"unsafe start: {violation}", 3, "unsafe start")
         problem = build_unicycle_wheel_qp(
             dxu,
             x,
@@ -372,12 +552,13 @@ class WheelSpaceUnicycleBarrierCertificate(BarrierCertificate):
             disturbance=self.disturbance,
             magnitude_limit=self.magnitude_limit,
             cutoff=self.pair_cutoff,
+            obstacles=fixed,
         )
         result = self._solve(problem)
         if not result.ok or result.x is None:
             return self._brake(
                 n,
-                f"QP not solved (status {result.status!r}, residual {result.residual:.2e})",
+                f"QP failed (status {result.status!r}, residual {result.residual:.2e})",
                 stacklevel=3,
             )
         return self._wheels @ result.x.reshape((2, n), order="F")

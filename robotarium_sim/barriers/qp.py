@@ -12,13 +12,19 @@ QP (the reference's, plus a box)
     * for each robot and wall, when a boundary ``[xmin, xmax, ymin, ymax]`` is given:
       ``u_y <= 0.4 gamma (ymax - r/2 - y)^3``, ``-u_y <= 0.4 gamma (y - ymin - r/2)^3``, and
       likewise in x;
-    * the box ``|u_ik| <= m`` on every component (``m`` the magnitude limit). From a safe start
-      ``u = 0`` satisfies every constraint, so the box bounds the QP without making it
-      infeasible.
+    * optionally (``box=True``, the default of this builder) the box ``|u_ik| <= m`` on every
+      component (``m`` the magnitude limit). From a safe start ``u = 0`` satisfies every
+      constraint, so the box bounds the QP without making it infeasible. The classic rps
+      certificates have no box (they scale the nominal input instead); the V2 ones bound each
+      robot's velocity by an octagon (``octagon``): its four axis faces become the bounds
+      ``lb``/``ub`` and its four diagonal faces ``+-(u_x +- u_y) / sqrt(2) <= o_k`` rows;
+    * optionally (``unsafe_barrier_gain``) the pairs with ``h_ij < 0`` use another gain (the
+      classic ``..._barrier_certificate2`` names).
 
 Row keys
     :func:`build_si_barrier_qp_with_keys` also names each row: pair ``(i, j)`` is
-    ``i N + j`` and wall ``w`` (0..3: +y, -y, +x, -x) of robot ``i`` is ``N^2 + 4 i + w``, so a
+    ``i N + j``, wall ``w`` (0..3: +y, -y, +x, -x) of robot ``i`` is ``N^2 + 4 i + w`` and
+    diagonal octagon face ``f`` (0..3) of robot ``i`` is ``N^2 + 4 N + 4 i + f``, so a
     certificate can carry the multipliers of its last answer over to the next QP (warm start,
     :mod:`.solver`).
 
@@ -33,6 +39,10 @@ Pruning (why dropping pairs cannot change the answer)
     redundant. A KD-tree query at ``s*`` finds the candidates and the exact ``||d||_1`` test
     drops more. Walls are pruned the same way (``0.4 gamma e^3 >= m``). Both tests use ``m``
     inflated by :data:`BOX_MARGIN` so that constraints on the edge of redundancy are kept.
+    Without a box the tests use ``prune_speed`` instead of ``m``: the dropped rows then hold
+    for every answer with no component above it, which the caller must check (the QP kept is
+    a relaxation; its minimiser is the full QP's when it satisfies the dropped rows, see
+    :class:`~robotarium_sim.barriers.certificate.SingleIntegratorBarrierCertificate`).
 """
 
 from __future__ import annotations
@@ -56,6 +66,7 @@ from robotarium_sim.barriers.solver import (
 
 __all__ = [
     "BOX_MARGIN",
+    "OCTAGON_NORMALS",
     "OSQP_RETRY_SETTINGS",
     "OSQP_SETTINGS",
     "RESIDUAL_TOLERANCE",
@@ -67,12 +78,15 @@ __all__ = [
     "candidate_pairs",
     "constraint_residual",
     "inequality_matrix",
+    "octagon_keys",
     "pair_cutoff_distance",
     "pair_keys",
     "scale_to_magnitude",
     "si_pair_cutoff",
+    "si_row_count",
     "solve_barrier_qp",
     "start_violation",
+    "v2_octagon",
     "wall_keys",
 ]
 
@@ -83,6 +97,27 @@ BOX_MARGIN = 1e-3
 
 #: Wall constraints use this fraction of the barrier gain (the reference's choice).
 WALL_GAIN_FRACTION = 0.4
+
+#: Outward normals of the faces of a speed octagon, shape ``(8, 2)``, in the V2 reference's
+#: order: +x, +x+y, +y, -x+y, -x, -x-y, -y, +x-y (every 45 degrees from +x).
+_S = 1.0 / math.sqrt(2.0)
+OCTAGON_NORMALS = np.array(
+    [[1.0, 0.0], [_S, _S], [0.0, 1.0], [-_S, _S], [-1.0, 0.0], [-_S, -_S], [0.0, -1.0], [_S, -_S]]
+)
+
+
+def v2_octagon(magnitude_limit: float, *, full_plus_x: bool = False) -> np.ndarray:
+    """Face offsets ``(8,)`` of the V2 reference's speed octagon (``OCTAGON_NORMALS`` order).
+
+    Every face is ``magnitude_limit * cos(pi / 8)`` from the origin (the regular octagon whose
+    corners lie on the circle of radius ``magnitude_limit``), except the +x face when
+    ``full_plus_x``: V2's ``create_si_barrier_certificate`` puts that one at
+    ``magnitude_limit`` (its ``..._with_boundary`` does not).
+    """
+    offsets = np.full(8, magnitude_limit * math.cos(math.pi / 8))
+    if full_plus_x:
+        offsets[0] = magnitude_limit
+    return offsets
 
 
 def pair_cutoff_distance(barrier_gain: float, safety_radius: float, rate: float) -> float:
@@ -211,6 +246,16 @@ def wall_keys(robot: np.ndarray, wall: np.ndarray, n: int) -> np.ndarray:
     return np.int64(n) * n + 4 * robot.astype(np.int64) + wall.astype(np.int64)
 
 
+def octagon_keys(robot: np.ndarray, face: np.ndarray, n: int) -> np.ndarray:
+    """Row identities ``n^2 + 4 n + 4 robot + face`` of diagonal octagon rows (``face`` 0..3)."""
+    return np.int64(n) * n + 4 * n + 4 * robot.astype(np.int64) + face.astype(np.int64)
+
+
+def si_row_count(n: int, *, boundary: bool, octagon: bool) -> int:
+    """Rows of the unpruned single-integrator QP: pairs, walls, diagonal octagon faces."""
+    return n * (n - 1) // 2 + (4 * n if boundary else 0) + (4 * n if octagon else 0)
+
+
 def build_si_barrier_qp(
     u_nominal: np.ndarray,
     x: np.ndarray,
@@ -221,6 +266,11 @@ def build_si_barrier_qp(
     boundary: np.ndarray | None = None,
     prune: bool = True,
     cutoff: float | None = None,
+    box: bool = True,
+    octagon: np.ndarray | None = None,
+    unsafe_barrier_gain: float | None = None,
+    prune_speed: float | None = None,
+    fixed_points: np.ndarray | None = None,
 ) -> qpsolvers.Problem:
     """Build the single-integrator barrier QP (see the module docstring for its form).
 
@@ -237,15 +287,31 @@ def build_si_barrier_qp(
         ``[xmin, xmax, ymin, ymax]``; no wall constraints when omitted.
     prune : bool
         Keep only constraints that can be active over the box (default). ``False`` keeps
-        every pair and every wall: the reference's QP plus the box.
+        every pair and every wall: the reference's QP (plus the box when ``box``).
     cutoff : float, optional
-        Precomputed :func:`si_pair_cutoff` (certificates compute it once).
+        Precomputed :func:`si_pair_cutoff` at the speed the redundancy tests use.
+    box : bool
+        Bound every component by ``magnitude_limit`` (default). ``False``: no bounds (classic
+        rps); ignored when ``octagon`` is given.
+    octagon : numpy.ndarray, shape (8,), optional
+        Face offsets of a per-robot speed octagon (:data:`OCTAGON_NORMALS` order, e.g.
+        :func:`v2_octagon`): the axis faces become the bounds, the diagonal faces rows.
+    unsafe_barrier_gain : float, optional
+        Gain of the pairs with ``h < 0`` (default: ``barrier_gain`` for every pair).
+    prune_speed : float, optional
+        The largest answer component the redundancy tests assume: by default the box
+        half-width, or the octagon's largest axis offset; without either, ``magnitude_limit``,
+        and the caller must check that the answer stays within it.
+    fixed_points : numpy.ndarray, shape (2, M), optional
+        Static obstacle points: each robot keeps ``-2 (x_i - o_k)^T u_i <= gamma h_ik^3``
+        (rows keyed ``N^2 + 8 N + M i + k``); they have no velocity of their own.
 
     Returns
     -------
     qpsolvers.Problem
         ``P`` (2N x 2N) and ``G`` (K x 2N) sparse CSC, ``q``, ``h``, ``lb``, ``ub``; ``G`` and
-        ``h`` are ``None`` when no constraint is kept.
+        ``h`` are ``None`` when no constraint is kept, ``lb`` and ``ub`` when there is neither
+        box nor octagon.
     """
     return build_si_barrier_qp_with_keys(
         u_nominal,
@@ -256,6 +322,11 @@ def build_si_barrier_qp(
         boundary=boundary,
         prune=prune,
         cutoff=cutoff,
+        box=box,
+        octagon=octagon,
+        unsafe_barrier_gain=unsafe_barrier_gain,
+        prune_speed=prune_speed,
+        fixed_points=fixed_points,
     )[0]
 
 
@@ -269,6 +340,11 @@ def build_si_barrier_qp_with_keys(
     boundary: np.ndarray | None = None,
     prune: bool = True,
     cutoff: float | None = None,
+    box: bool = True,
+    octagon: np.ndarray | None = None,
+    unsafe_barrier_gain: float | None = None,
+    prune_speed: float | None = None,
+    fixed_points: np.ndarray | None = None,
 ) -> tuple[qpsolvers.Problem, np.ndarray]:
     """:func:`build_si_barrier_qp` plus the identity of each row of ``G``.
 
@@ -281,18 +357,28 @@ def build_si_barrier_qp_with_keys(
         multiplier over.
     """
     n = x.shape[1]
-    m_test = magnitude_limit * (1.0 + BOX_MARGIN)
+    if prune_speed is None:
+        prune_speed = (
+            float(np.max(np.abs(octagon[::2]))) if octagon is not None else magnitude_limit
+        )
+    m_test = prune_speed * (1.0 + BOX_MARGIN)
     r2 = safety_radius * safety_radius
 
     if prune:
         if cutoff is None:
-            cutoff = si_pair_cutoff(barrier_gain, safety_radius, magnitude_limit)
+            cutoff = si_pair_cutoff(barrier_gain, safety_radius, prune_speed)
         pairs = candidate_pairs(x, cutoff)
     else:
         pairs = all_pairs(n)
     i, j = pairs[:, 0], pairs[:, 1]
     d = x[:, i] - x[:, j]
-    pair_rhs = barrier_gain * (d[0] * d[0] + d[1] * d[1] - r2) ** 3
+    h_pair = d[0] * d[0] + d[1] * d[1] - r2
+    gains = (
+        barrier_gain
+        if unsafe_barrier_gain is None
+        else np.where(h_pair >= 0.0, barrier_gain, unsafe_barrier_gain)
+    )
+    pair_rhs = gains * h_pair**3
     if prune:
         keep = pair_rhs < 4.0 * m_test * (np.abs(d[0]) + np.abs(d[1]))
         i, j, d, pair_rhs = i[keep], j[keep], d[:, keep], pair_rhs[keep]
@@ -327,8 +413,58 @@ def build_si_barrier_qp_with_keys(
         rhs.append(wall_rhs)
         keys.append(wall_key)
 
-    h = np.concatenate(rhs)
+    if fixed_points is not None and fixed_points.shape[1] and n:
+        m_fixed = fixed_points.shape[1]
+        if prune:
+            found = cKDTree(x.T).sparse_distance_matrix(
+                cKDTree(fixed_points.T), cutoff, output_type="ndarray"
+            )
+            robot, point = found["i"].astype(np.intp), found["j"].astype(np.intp)
+            order = np.lexsort((point, robot))
+            robot, point = robot[order], point[order]
+        else:
+            robot = np.repeat(np.arange(n), m_fixed)
+            point = np.tile(np.arange(m_fixed), n)
+        e = x[:, robot] - fixed_points[:, point]
+        fixed_rhs = barrier_gain * (e[0] * e[0] + e[1] * e[1] - r2) ** 3
+        if prune:
+            # Over the box the left side is at most 2 m ||e||_1 (one robot moves).
+            keep_fixed = fixed_rhs < 2.0 * m_test * (np.abs(e[0]) + np.abs(e[1]))
+            robot, point, e, fixed_rhs = (
+                robot[keep_fixed],
+                point[keep_fixed],
+                e[:, keep_fixed],
+                fixed_rhs[keep_fixed],
+            )
+        count = sum(r.size for r in rhs)
+        rows.append(np.repeat(count + np.arange(robot.size), 2))
+        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
+        vals.append((-2.0 * e).T.ravel())
+        rhs.append(fixed_rhs)
+        keys.append(np.int64(n) * n + 8 * n + m_fixed * robot.astype(np.int64) + point)
+
     n_var = 2 * n
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+    if octagon is not None and n:
+        # Axis faces +x, +y, -x, -y as bounds; diagonal faces (odd indices) as rows.
+        ub = np.tile([octagon[0], octagon[2]], n)
+        lb = -np.tile([octagon[4], octagon[6]], n)
+        robots = np.arange(n)
+        count = sum(r.size for r in rhs)
+        face = np.repeat(np.arange(4), n)
+        robot = np.tile(robots, 4)
+        normals = OCTAGON_NORMALS[1::2]  # (4, 2)
+        rows.append(np.repeat(count + np.arange(4 * n), 2))
+        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
+        vals.append(normals[face].ravel())
+        rhs.append(np.repeat(octagon[1::2], n))
+        keys.append(octagon_keys(robot, face, n))
+    elif box:
+        ub = np.full(n_var, magnitude_limit)
+        lb = -ub
+
+    h = np.concatenate(rhs)
     if h.size:
         G = inequality_matrix(
             np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), (h.size, n_var)
@@ -338,6 +474,5 @@ def build_si_barrier_qp_with_keys(
         G, h_vec = None, None
     P = sp.identity(n_var, format="csc", dtype=np.float64) * 2.0
     q = -2.0 * u_nominal.reshape(n_var, order="F")
-    bound = np.full(n_var, magnitude_limit)
-    problem = qpsolvers.Problem(P, q, G, h_vec, lb=-bound, ub=bound)
+    problem = qpsolvers.Problem(P, q, G, h_vec, lb=lb, ub=ub)
     return problem, np.concatenate(keys)

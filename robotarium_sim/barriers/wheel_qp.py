@@ -1,8 +1,9 @@
-"""The V2 unicycle barrier QP in wheel-speed space, with a disturbance margin and walls.
+"""The differential-drive barrier QP in wheel-speed space, with a disturbance margin and walls.
 
-This is the QP of the V2 ``create_uni_barrier_certificate_with_boundary`` (Robotarium MATLAB
-simulator; the Python simulator's ``create_unicycle_differential_drive_barrier_certificate_with_
-boundary`` is the same maths), assembled with array operations like :mod:`.qp`.
+This is the QP of the classic rps ``create_unicycle_differential_drive_barrier_certificate``
+(``..._with_boundary`` adds the walls; ``barrier_certificates2.create_robust_barriers`` is the
+same maths) and of the Robotarium MATLAB simulator's V2 unicycle certificate with boundary,
+assembled with array operations like :mod:`.qp`.
 
 Decision vector
     ``u = [l_0, r_0, l_1, r_1, ...]``: left and right wheel speeds (rad/s) of each robot.
@@ -17,6 +18,8 @@ diag(1, l) D``), with ``h = ||p_i - p_j||^2 - r^2``, ``a_i = 2 (p_i - p_j)^T B_i
 ``a_j = -2 (p_i - p_j)^T B_j`` and a wheel-speed disturbance of up to ``delta`` per wheel:
 
 * pairs: ``a_i u_i + a_j u_j >= -gamma h^3 + delta (||a_i||_1 + ||a_j||_1)``;
+* obstacle points ``o_k`` (optional): ``a_ik u_i >= -gamma h_ik^3 + delta ||a_ik||_1`` with
+  ``h_ik = ||p_i - o_k||^2 - r^2`` and ``a_ik = 2 (p_i - o_k)^T B_i``;
 * walls: ``p_iy' <= 0.4 gamma (ymax - r/2 - p_iy)^3`` and the other three alike;
 * the wheel box ``|u_ik| <= W``; and ``|v_i| <= m`` when ``m < rw W`` (else implied by the box).
 
@@ -24,8 +27,9 @@ Pruning
     Over the box ``|a_i u_i| <= W ||a_i||_1``, so a pair with
     ``gamma h^3 >= (W + delta)(||a_i||_1 + ||a_j||_1)`` can never bind. ``||a_i||_1 <=
     2 sqrt(2) sigma ||p_i - p_j||`` with ``sigma`` the largest singular value of
-    ``diag(1, l) D``, which gives the KD-tree cutoff; the exact test drops more. A wall row is
-    dropped when its right side exceeds ``W ||row||_1``.
+    ``diag(1, l) D``, which gives the KD-tree cutoff; the exact test drops more. Obstacle rows
+    are pruned alike (with the same, conservative, cutoff). A wall row is dropped when its
+    right side exceeds ``W ||row||_1``.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ import math
 import numpy as np
 import qpsolvers
 import scipy.sparse as sp
+from scipy.spatial import cKDTree
 
 from robotarium_sim.barriers.qp import (
     BOX_MARGIN,
@@ -89,6 +94,7 @@ def build_unicycle_wheel_qp(
     magnitude_limit: float | None = None,
     prune: bool = True,
     cutoff: float | None = None,
+    obstacles: np.ndarray | None = None,
 ) -> qpsolvers.Problem:
     """Build the wheel-space unicycle barrier QP (see the module docstring).
 
@@ -109,6 +115,8 @@ def build_unicycle_wheel_qp(
         Drop constraints that cannot bind over the box (default); ``False`` keeps all.
     cutoff : float, optional
         Precomputed :func:`wheel_pair_cutoff`.
+    obstacles : numpy.ndarray, shape (2, M), optional
+        Static obstacle points the projected points keep ``safety_radius`` from.
 
     Returns
     -------
@@ -160,6 +168,36 @@ def build_unicycle_wheel_qp(
     vals = [-np.column_stack((a_i, a_j)).ravel()]
     rhs = [barrier - disturbance * spread]
     count = k
+
+    if obstacles is not None and obstacles.shape[1] and n:
+        m_obstacles = obstacles.shape[1]
+        if prune:
+            found = cKDTree(points.T).sparse_distance_matrix(
+                cKDTree(obstacles.T), cutoff, output_type="ndarray"
+            )
+            robot, point = found["i"].astype(np.intp), found["j"].astype(np.intp)
+            order = np.lexsort((point, robot))
+            robot, point = robot[order], point[order]
+        else:
+            robot = np.repeat(np.arange(n), m_obstacles)
+            point = np.tile(np.arange(m_obstacles), n)
+        e = (points[:, robot] - obstacles[:, point]).T  # (K, 2)
+        a = 2.0 * np.einsum("ka,kab->kb", e, B[robot])
+        spread_o = np.abs(a).sum(axis=1)
+        barrier_o = barrier_gain * (np.einsum("ka,ka->k", e, e) - safety_radius**2) ** 3
+        if prune:
+            keep_o = barrier_o < (w_test + disturbance) * spread_o
+            robot, a, spread_o, barrier_o = (
+                robot[keep_o],
+                a[keep_o],
+                spread_o[keep_o],
+                barrier_o[keep_o],
+            )
+        rows.append(np.repeat(count + np.arange(robot.size), 2))
+        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
+        vals.append(-a.ravel())
+        rhs.append(barrier_o - disturbance * spread_o)
+        count += robot.size
 
     if boundary is not None and n:
         xmin, xmax, ymin, ymax = boundary

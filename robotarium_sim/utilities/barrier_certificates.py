@@ -1,32 +1,96 @@
-"""Barrier certificates with the rps names and defaults (classic rps 1.x and the V2 names).
+"""Barrier certificates with the rps names and defaults: classic rps 1.x and v1.0.0 (the same
+module in both), plus the V2 names.
 
-Each function returns a certificate object ``f(velocities (2, N), states) -> safe (2, N)`` with
-a ``failures`` count, ``safety_radius`` (the effective radius between the certified points),
-``last_problem`` (the ``qpsolvers.Problem`` built by the latest call) and ``last_residual``.
+Each ``create_*`` function returns a certificate object, called as the reference's closure is
+(``f(dxi, x)``, ``f(dxu, x)``, ``f(dxu, x, obstacles=np.empty(0))``), with ``failures`` (calls
+that braked), ``safety_radius`` (the effective radius between the certified points),
+``last_problem`` (the ``qpsolvers.Problem`` of the latest call), ``last_residual`` and
+``last_status``. The V2 names (``create_si_barrier_certificate``, ``..._with_boundary``,
+``create_uni_barrier_certificate``, ``..._with_boundary``, ``_solve_qp``) are those of
+:mod:`robotarium_sim.v2.utilities.barrier_certificates`, re-exported: V2 signatures, defaults
+and behaviour (no classic function has a V2 name).
 
-What the certificates certify (facts from the reference simulators):
+What they certify (classic 5f4b290 and v1.0.0 8f00bdc), and how we differ
+-------------------------------------------------------------------------
+:func:`create_single_integrator_barrier_certificate` (``barrier_gain=100,
+safety_radius=0.17, magnitude_limit=0.2``), ``f(dxi (2, N), x (2, N))``
+    Nominal columns longer than ``magnitude_limit`` are first scaled to it; then
+    ``min ||u - dxi||^2`` subject to the pairs
+    ``-2 (x_i - x_j)^T (u_i - u_j) <= gamma (||x_i - x_j||^2 - r^2)^3``. Nothing else bounds
+    the answer (a robot pushed by its neighbours may exceed ``magnitude_limit``), as in the
+    reference. Opt-in, keyword-only ``bound_components=True``: also bound every component
+    by ``magnitude_limit`` (a box).
+:func:`create_single_integrator_barrier_certificate_with_boundary` (``...,
+boundary_points=[-1.6, 1.6, -1.0, 1.0]``)
+    Plus the walls ``+-u <= 0.4 gamma (distance to the wall - r / 2)^3``.
+:func:`create_single_integrator_barrier_certificate2` (``barrier_gain=100,
+unsafe_barrier_gain=1e6, safety_radius=0.17, magnitude_limit=0.2``)
+    As the first, with ``unsafe_barrier_gain`` for the pairs already closer than ``r``.
+:func:`create_unicycle_barrier_certificate` (``barrier_gain=100, safety_radius=0.12,
+projection_distance=0.05, magnitude_limit=0.2``), ``f(dxu (2, N), poses (3, N))``
+    The points ``projection_distance`` ahead are certified by the single-integrator
+    certificate with radius ``safety_radius + projection_distance`` and its default speed
+    limit 0.2 m/s: the reference ignores this ``magnitude_limit`` (opt-in, keyword-only
+    ``apply_magnitude_limit=True`` passes it on); the answer is mapped back with ``w``
+    clipped to pi, as rps's ``create_si_to_uni_mapping``. ``bound_components`` as above.
+:func:`create_unicycle_barrier_certificate_with_boundary` (``..., boundary_points``)
+    The same through the certificate with boundary.
+:func:`create_unicycle_barrier_certificate2` (``barrier_gain=500, unsafe_barrier_gain=1e6,
+safety_radius=0.12, projection_distance=0.05, magnitude_limit=0.2``)
+    The same through :func:`create_single_integrator_barrier_certificate2`.
+:func:`create_unicycle_differential_drive_barrier_certificate` (``max_num_obstacle_points=100,
+max_num_robots=30, disturbance=5, wheel_vel_limit=12.5, base_length=0.105,
+wheel_radius=0.016, projection_distance=0.05, barrier_gain=150, safety_radius=0.17``),
+``f(dxu, x, obstacles=np.empty(0))``
+    The wheel-speed QP (:mod:`robotarium_sim.barriers.wheel_qp`): minimise the change of
+    ``v`` and ``projection_distance * w`` over wheel speeds within ``wheel_vel_limit``,
+    keeping the projected points ``safety_radius`` apart and ``safety_radius`` from each
+    obstacle point ``(2, M)``, robust to a wheel-speed disturbance of ``disturbance`` rad/s
+    per wheel. More than ``max_num_robots`` robots or ``max_num_obstacle_points`` obstacle
+    points raise ``ValueError`` (the reference's preallocated matrices fail there).
+:func:`create_unicycle_differential_drive_barrier_certificate_with_boundary` (``...,
+boundary_points=[-1.6, 1.6, -1.0, 1.0]``)
+    Plus walls on the projected points (``r / 2`` inside, no disturbance margin).
 
-* single integrator: pairs ``-2 (x_i - x_j)^T (u_i - u_j) <= gamma (||x_i - x_j||^2 - r^2)^3``,
-  walls ``+-u <= 0.4 gamma (distance to the wall - r / 2)^3``; the nominal input is first scaled
-  so that no column is longer than ``magnitude_limit``.
-* classic unicycle: the point ``projection_distance`` ahead of each robot is certified as a
-  single integrator with radius ``safety_radius + projection_distance`` (rps 1.x).
-* V2 ``create_uni_barrier_certificate``: the same through projected points, with radius
-  ``safety_radius + 2 projection_distance`` (the V2 reference's choice: the centres then stay
-  ``safety_radius`` apart).
-* V2 ``create_uni_barrier_certificate_with_boundary``: the V2 reference's wheel-speed QP with a
-  disturbance margin (:mod:`robotarium_sim.barriers.wheel_qp`).
+``rps.utilities.barrier_certificates2.create_robust_barriers`` is the differential-drive
+certificate again (:mod:`robotarium_sim.utilities.barrier_certificates2`).
 
-Differences from the reference, deliberate: every component of the answer is bounded by
-``magnitude_limit`` (wheel speeds by the wheel limit for the wheel QP); pairs and walls that
-cannot bind are dropped (the answer is unchanged); the QP is solved to a verified residual of
-1e-6 without touching global solver options; failure brakes every robot (zero velocity),
-counted per certificate instead of a bare warning; the classic unicycle certificates pass their
-``magnitude_limit`` on (the reference ignores it); arguments are validated with ``ValueError``
-and inputs are never modified (the reference scales ``dxi`` in place).
+Deliberate differences from the reference (all names)
+    * The QP is sparse and pruned (pairs, walls and obstacle points that cannot bind are left
+      out; without a box the answer is checked against what was left out and the QP rebuilt
+      when needed, so the answer is always the all-pairs optimum) and solved with OSQP to a
+      verified residual of 1e-6 and duality gap of 1e-6, instead of cvxopt with
+      ``reltol = feastol = 1e-2`` and 50 iterations (or quadprog); no global solver option
+      is changed (the reference changes cvxopt's for everyone at import).
+    * When the QP is infeasible or not solved, every robot brakes (zero velocity), the event is
+      counted (``failures``, the testbed's report) and warned (``BarrierFailureWarning``,
+      ``"<name>: QP failed. Commanding zero velocities."``, the V2 reference's words). The
+      classic reference has no such path: it returns cvxopt's unconverged iterate or raises
+      from quadprog ("constraints are inconsistent").
+    * Inputs are never modified (the reference scales ``dxi`` in place); arguments are
+      validated with ``ValueError`` naming the argument (``TypeError`` for a non-integer
+      ``max_num_*`` or a missing ``obstacles``) instead of ``assert``. Values the reference's
+      asserts reject but that make sense are accepted: ``safety_radius`` below 0.12 m and
+      ``magnitude_limit`` above 0.2 m/s (a script the reference runs, runs the same here).
+    * Every answer is a float ``numpy.ndarray`` (2, N): the reference returns ``np.matrix``
+      from ``create_unicycle_differential_drive_barrier_certificate``.
+    * The differential-drive certificate with boundary certifies obstacle points as the one
+      without boundary does; the reference's version computes them from the wrong variables
+      and fails for more than two obstacle points.
+    * Classic 5f4b290's ``create_robust_barriers`` prints the quadprog time on every call;
+      v1.0.0 does not, nor do we. v1.0.0's
+      ``create_unicycle_differential_drive_barrier_certificate`` calls quadprog without
+      importing it (a ``NameError`` there); here it works as in the classic release.
+    * Each certificate starts its solve from its previous answer (deterministically; the same
+      calls give the same bits; ``reset()`` forgets it).
+
+A star import (``from rps.utilities.barrier_certificates import *``) also gives rps's
+transformations (``create_si_to_uni_mapping``, ...) and ``np``, as the reference's does.
 """
 
 from __future__ import annotations
+
+import numpy as np
 
 from robotarium_sim.barriers.certificate import (
     ProjectedUnicycleBarrierCertificate,
@@ -35,26 +99,47 @@ from robotarium_sim.barriers.certificate import (
     checked_gain,
 )
 from robotarium_sim.barriers.failures import BarrierFailureWarning
-from robotarium_sim.constants import ARENA, BASE_LENGTH, MAX_WHEEL_SPEED, WHEEL_RADIUS
+from robotarium_sim.barriers.min_change import solve_min_change_qp
+from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY
+from robotarium_sim.utilities.transformations import (
+    create_si_to_uni_dynamics,
+    create_si_to_uni_dynamics_with_backwards_motion,
+    create_si_to_uni_mapping,
+    create_uni_to_si_dynamics,
+)
+from robotarium_sim.v2.utilities.barrier_certificates import (
+    create_si_barrier_certificate,
+    create_si_barrier_certificate_with_boundary,
+    create_uni_barrier_certificate,
+    create_uni_barrier_certificate_with_boundary,
+)
 
 __all__ = [
     "BarrierFailureWarning",
     "create_si_barrier_certificate",
     "create_si_barrier_certificate_with_boundary",
+    "create_si_to_uni_dynamics",
+    "create_si_to_uni_dynamics_with_backwards_motion",
+    "create_si_to_uni_mapping",
     "create_single_integrator_barrier_certificate",
+    "create_single_integrator_barrier_certificate2",
     "create_single_integrator_barrier_certificate_with_boundary",
     "create_uni_barrier_certificate",
     "create_uni_barrier_certificate_with_boundary",
+    "create_uni_to_si_dynamics",
     "create_unicycle_barrier_certificate",
+    "create_unicycle_barrier_certificate2",
     "create_unicycle_barrier_certificate_with_boundary",
+    "create_unicycle_differential_drive_barrier_certificate",
+    "create_unicycle_differential_drive_barrier_certificate_with_boundary",
+    "np",
 ]
 
 #: The arena ``[xmin, xmax, ymin, ymax]``; a tuple so that no default can be mutated.
 DEFAULT_BOUNDARY = ARENA
 
-#: Wheel-speed disturbance margin of the V2 wheel-space certificate, rad/s per wheel (V2
-#: MATLAB default; the Python simulator's differential-drive certificate uses 5).
-V2_WHEEL_DISTURBANCE = 2.0
+#: V2 rps's QP helper (V2 scripts import it from here while the shim maps them to this module).
+_solve_qp = solve_min_change_qp
 
 
 def _si(
@@ -63,6 +148,8 @@ def _si(
     safety_radius: float,
     magnitude_limit: float,
     boundary_points: object | None,
+    bound_components: bool,
+    unsafe_barrier_gain: float | None = None,
 ) -> SingleIntegratorBarrierCertificate:
     return SingleIntegratorBarrierCertificate(
         barrier_gain=barrier_gain,
@@ -70,31 +157,60 @@ def _si(
         magnitude_limit=magnitude_limit,
         boundary_points=boundary_points,
         name=name,
+        scale_nominal=True,
+        box=bound_components,
+        unsafe_barrier_gain=unsafe_barrier_gain,
     )
 
 
 def _projected(
     name: str,
     barrier_gain: float,
-    point_radius: float,
+    safety_radius: float,
     projection_distance: float,
     magnitude_limit: float,
     boundary_points: object | None,
+    apply_magnitude_limit: bool,
+    bound_components: bool,
+    unsafe_barrier_gain: float | None = None,
 ) -> ProjectedUnicycleBarrierCertificate:
-    inner = _si(name, barrier_gain, point_radius, magnitude_limit, boundary_points)
+    projection_distance = checked_gain("projection_distance", projection_distance)
+    limit = checked_gain("magnitude_limit", magnitude_limit)
+    inner = _si(
+        name,
+        barrier_gain,
+        checked_gain("safety_radius", safety_radius) + projection_distance,
+        limit if apply_magnitude_limit else MAX_LINEAR_VELOCITY,
+        boundary_points,
+        bound_components,
+        unsafe_barrier_gain,
+    )
     return ProjectedUnicycleBarrierCertificate(inner, projection_distance=projection_distance)
 
 
 def create_single_integrator_barrier_certificate(
-    barrier_gain: float = 100, safety_radius: float = 0.17, magnitude_limit: float = 0.2
+    barrier_gain: float = 100,
+    safety_radius: float = 0.17,
+    magnitude_limit: float = 0.2,
+    *,
+    bound_components: bool = False,
 ) -> SingleIntegratorBarrierCertificate:
-    """Certificate ``f(dxi (2, N), x (2, N)) -> dxi_safe (2, N)`` keeping points apart."""
+    """Certificate ``f(dxi (2, N), x (2, N)) -> dxi_safe (2, N)`` keeping points apart.
+
+    Parameters
+    ----------
+    barrier_gain, safety_radius, magnitude_limit : float
+        ``gamma``, the radius between points, and the speed the nominal input is scaled to.
+    bound_components : bool, keyword-only
+        Opt-in: also bound every component of the answer by ``magnitude_limit``.
+    """
     return _si(
         "create_single_integrator_barrier_certificate",
         barrier_gain,
         safety_radius,
         magnitude_limit,
         None,
+        bound_components,
     )
 
 
@@ -103,6 +219,8 @@ def create_single_integrator_barrier_certificate_with_boundary(
     safety_radius: float = 0.17,
     magnitude_limit: float = 0.2,
     boundary_points: object = DEFAULT_BOUNDARY,
+    *,
+    bound_components: bool = False,
 ) -> SingleIntegratorBarrierCertificate:
     """As :func:`create_single_integrator_barrier_certificate`, plus the rectangle
     ``boundary_points = [xmin, xmax, ymin, ymax]`` (points stay ``r / 2`` inside it)."""
@@ -112,6 +230,28 @@ def create_single_integrator_barrier_certificate_with_boundary(
         safety_radius,
         magnitude_limit,
         boundary_points,
+        bound_components,
+    )
+
+
+def create_single_integrator_barrier_certificate2(
+    barrier_gain: float = 100,
+    unsafe_barrier_gain: float = 1e6,
+    safety_radius: float = 0.17,
+    magnitude_limit: float = 0.2,
+    *,
+    bound_components: bool = False,
+) -> SingleIntegratorBarrierCertificate:
+    """As :func:`create_single_integrator_barrier_certificate`, with ``unsafe_barrier_gain``
+    for the pairs already closer than ``safety_radius`` (they are pushed apart harder)."""
+    return _si(
+        "create_single_integrator_barrier_certificate2",
+        barrier_gain,
+        safety_radius,
+        magnitude_limit,
+        None,
+        bound_components,
+        unsafe_barrier_gain=checked_gain("unsafe_barrier_gain", unsafe_barrier_gain),
     )
 
 
@@ -120,20 +260,32 @@ def create_unicycle_barrier_certificate(
     safety_radius: float = 0.12,
     projection_distance: float = 0.05,
     magnitude_limit: float = 0.2,
+    *,
+    apply_magnitude_limit: bool = False,
+    bound_components: bool = False,
 ) -> ProjectedUnicycleBarrierCertificate:
     """Certificate ``f(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)`` (rps 1.x).
 
     Certifies the points ``projection_distance`` ahead with radius
-    ``safety_radius + projection_distance``.
+    ``safety_radius + projection_distance`` (module docstring).
+
+    Parameters
+    ----------
+    apply_magnitude_limit : bool, keyword-only
+        Opt-in: scale the points' nominal velocities to ``magnitude_limit`` (default: to
+        0.2 m/s whatever ``magnitude_limit`` is, as the reference).
+    bound_components : bool, keyword-only
+        Opt-in: bound every component of the points' velocities by that limit too.
     """
-    projection_distance = checked_gain("projection_distance", projection_distance)
     return _projected(
         "create_unicycle_barrier_certificate",
         barrier_gain,
-        checked_gain("safety_radius", safety_radius) + projection_distance,
+        safety_radius,
         projection_distance,
         magnitude_limit,
         None,
+        apply_magnitude_limit,
+        bound_components,
     )
 
 
@@ -143,94 +295,102 @@ def create_unicycle_barrier_certificate_with_boundary(
     projection_distance: float = 0.05,
     magnitude_limit: float = 0.2,
     boundary_points: object = DEFAULT_BOUNDARY,
+    *,
+    apply_magnitude_limit: bool = False,
+    bound_components: bool = False,
 ) -> ProjectedUnicycleBarrierCertificate:
     """As :func:`create_unicycle_barrier_certificate`, plus walls on the projected points."""
-    projection_distance = checked_gain("projection_distance", projection_distance)
     return _projected(
         "create_unicycle_barrier_certificate_with_boundary",
         barrier_gain,
-        checked_gain("safety_radius", safety_radius) + projection_distance,
+        safety_radius,
         projection_distance,
         magnitude_limit,
         boundary_points,
+        apply_magnitude_limit,
+        bound_components,
     )
 
 
-def create_si_barrier_certificate(
-    barrier_gain: float = 100, safety_radius: float = 0.15, magnitude_limit: float = 0.2
-) -> SingleIntegratorBarrierCertificate:
-    """V2 name of :func:`create_single_integrator_barrier_certificate` (V2 defaults)."""
-    return _si("create_si_barrier_certificate", barrier_gain, safety_radius, magnitude_limit, None)
-
-
-def create_si_barrier_certificate_with_boundary(
-    barrier_gain: float = 100,
-    safety_radius: float = 0.15,
-    magnitude_limit: float = 0.2,
-    boundary_points: object = DEFAULT_BOUNDARY,
-) -> SingleIntegratorBarrierCertificate:
-    """V2 name of :func:`create_single_integrator_barrier_certificate_with_boundary`."""
-    return _si(
-        "create_si_barrier_certificate_with_boundary",
-        barrier_gain,
-        safety_radius,
-        magnitude_limit,
-        boundary_points,
-    )
-
-
-def create_uni_barrier_certificate(
-    barrier_gain: float = 100,
-    safety_radius: float = 0.15,
+def create_unicycle_barrier_certificate2(
+    barrier_gain: float = 500,
+    unsafe_barrier_gain: float = 1e6,
+    safety_radius: float = 0.12,
     projection_distance: float = 0.05,
     magnitude_limit: float = 0.2,
+    *,
+    apply_magnitude_limit: bool = False,
+    bound_components: bool = False,
 ) -> ProjectedUnicycleBarrierCertificate:
-    """V2 unicycle certificate ``f(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)``.
-
-    Certifies the points ``projection_distance`` ahead with radius
-    ``safety_radius + 2 projection_distance``, so the robot centres stay ``safety_radius``
-    apart.
-    """
-    projection_distance = checked_gain("projection_distance", projection_distance)
+    """As :func:`create_unicycle_barrier_certificate` through
+    :func:`create_single_integrator_barrier_certificate2` (note the gain 500)."""
     return _projected(
-        "create_uni_barrier_certificate",
+        "create_unicycle_barrier_certificate2",
         barrier_gain,
-        checked_gain("safety_radius", safety_radius) + 2.0 * projection_distance,
+        safety_radius,
         projection_distance,
         magnitude_limit,
         None,
+        apply_magnitude_limit,
+        bound_components,
+        unsafe_barrier_gain=checked_gain("unsafe_barrier_gain", unsafe_barrier_gain),
     )
 
 
-def create_uni_barrier_certificate_with_boundary(
+def create_unicycle_differential_drive_barrier_certificate(
+    max_num_obstacle_points: int = 100,
+    max_num_robots: int = 30,
+    disturbance: float = 5,
+    wheel_vel_limit: float = 12.5,
+    base_length: float = 0.105,
+    wheel_radius: float = 0.016,
+    projection_distance: float = 0.05,
     barrier_gain: float = 150,
-    safety_radius: float = 0.12,
-    projection_distance: float = 0.03,
-    magnitude_limit: float = 0.2,
-    boundary_points: object = DEFAULT_BOUNDARY,
-    *,
-    wheel_radius: float = WHEEL_RADIUS,
-    base_length: float = BASE_LENGTH,
-    wheel_velocity_limit: float = MAX_WHEEL_SPEED,
-    disturbance: float = V2_WHEEL_DISTURBANCE,
+    safety_radius: float = 0.17,
 ) -> WheelSpaceUnicycleBarrierCertificate:
-    """V2 wheel-space unicycle certificate with walls, ``f(dxu (2, N), poses (3, N))``.
-
-    Minimises the change of ``v`` and ``projection_distance * w`` over wheel speeds bounded by
-    ``wheel_velocity_limit``, keeping the points ``projection_distance`` ahead
-    ``safety_radius`` apart and ``safety_radius / 2`` inside the boundary, robust to a
-    wheel-speed disturbance of ``disturbance`` rad/s per wheel. ``|v|`` is bounded by
-    ``magnitude_limit``.
-    """
+    """Certificate ``f(dxu (2, N), poses (3, N), obstacles=np.empty(0)) -> dxu_safe (2, N)``
+    on wheel speeds, robust to a wheel-speed ``disturbance`` (module docstring)."""
     return WheelSpaceUnicycleBarrierCertificate(
         barrier_gain=barrier_gain,
         safety_radius=safety_radius,
         projection_distance=projection_distance,
-        magnitude_limit=magnitude_limit,
+        magnitude_limit=None,
+        boundary_points=None,
+        wheel_radius=wheel_radius,
+        base_length=base_length,
+        wheel_velocity_limit=wheel_vel_limit,
+        disturbance=disturbance,
+        name="create_unicycle_differential_drive_barrier_certificate",
+        max_num_robots=max_num_robots,
+        max_num_obstacle_points=max_num_obstacle_points,
+    )
+
+
+def create_unicycle_differential_drive_barrier_certificate_with_boundary(
+    max_num_obstacle_points: int = 100,
+    max_num_robots: int = 30,
+    disturbance: float = 5,
+    wheel_vel_limit: float = 12.5,
+    base_length: float = 0.105,
+    wheel_radius: float = 0.016,
+    projection_distance: float = 0.05,
+    barrier_gain: float = 150,
+    safety_radius: float = 0.17,
+    boundary_points: object = DEFAULT_BOUNDARY,
+) -> WheelSpaceUnicycleBarrierCertificate:
+    """As :func:`create_unicycle_differential_drive_barrier_certificate`, plus walls
+    ``boundary_points`` the projected points stay ``safety_radius / 2`` inside."""
+    return WheelSpaceUnicycleBarrierCertificate(
+        barrier_gain=barrier_gain,
+        safety_radius=safety_radius,
+        projection_distance=projection_distance,
+        magnitude_limit=None,
         boundary_points=boundary_points,
         wheel_radius=wheel_radius,
         base_length=base_length,
-        wheel_velocity_limit=wheel_velocity_limit,
+        wheel_velocity_limit=wheel_vel_limit,
         disturbance=disturbance,
-        name="create_uni_barrier_certificate_with_boundary",
+        name="create_unicycle_differential_drive_barrier_certificate_with_boundary",
+        max_num_robots=max_num_robots,
+        max_num_obstacle_points=max_num_obstacle_points,
     )
