@@ -217,7 +217,7 @@ def listener() -> _Listener:
     events.set_listener(None)
 
 
-def test_unsafe_start_brakes_counts_and_warns_once(listener: _Listener) -> None:
+def test_unsafe_start_brakes_counts_and_warns_with_a_fixed_text(listener: _Listener) -> None:
     certificate = bc.create_single_integrator_barrier_certificate()
     certificate.brake_on_unsafe_start = True
     x = np.array([[0.0, 0.1, 1.0], [0.0, 0.0, 0.0]])  # robots 0 and 1 closer than 0.17
@@ -230,19 +230,33 @@ def test_unsafe_start_brakes_counts_and_warns_once(listener: _Listener) -> None:
         for _ in range(4):
             np.testing.assert_array_equal(certificate(dxi, x), np.zeros((2, 3)))
     ours = [w for w in caught if issubclass(w.category, BarrierFailureWarning)]
-    assert len(ours) == 1
+    # Every failure warns (as V2 rps does), always with the same text ...
+    assert len(ours) == 5
+    assert {str(w.message) for w in ours} == {
+        "create_single_integrator_barrier_certificate: unsafe start. Commanding zero velocities."
+    }
     assert issubclass(BarrierFailureWarning, RuntimeWarning)
-    assert "robots 0 and 1 at 0.1 m" in str(ours[0].message)
-    assert certificate.failures == 5
-    assert len(listener.messages) == 5
+    assert issubclass(BarrierFailureWarning, UserWarning)
+    assert all(w.filename == __file__ for w in ours)  # pointing at the caller
+    # ... so that Python's default filter shows it once per calling line.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        for _ in range(3):
+            certificate(dxi, x)
+    assert len([w for w in caught if issubclass(w.category, BarrierFailureWarning)]) == 1
+    # The details go to the testbed's report.
+    assert certificate.failures == 8
+    assert len(listener.messages) == 8
     assert listener.messages[0].startswith("create_single_integrator_barrier_certificate:")
-    # A second certificate counts and warns on its own (no shared state).
+    assert "robots 0 and 1 at 0.1 m" in listener.messages[0]
+    assert "robots 0 and 1 at 0.1 m" in certificate.last_status
+    # A second certificate counts on its own (no shared state).
     other = bc.create_single_integrator_barrier_certificate()
     other.brake_on_unsafe_start = True
     assert other.failures == 0
     with pytest.warns(BarrierFailureWarning):
         other(dxi, x)
-    assert (other.failures, certificate.failures) == (1, 5)
+    assert (other.failures, certificate.failures) == (1, 8)
 
 
 def test_unsafe_start_is_certified_by_default_and_pushes_apart() -> None:
@@ -255,14 +269,21 @@ def test_unsafe_start_is_certified_by_default_and_pushes_apart() -> None:
     assert certificate.last_residual <= 1e-6
 
 
-def test_robot_outside_the_boundary_brakes() -> None:
-    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+def test_robot_outside_the_boundary_comes_back_or_brakes_with_the_box() -> None:
     x = np.array([[0.0, 1.7], [0.0, 0.0]])
-    # 0.185 m past the wall margin: coming back at the box limit of 0.2 m/s is not enough.
-    with pytest.warns(BarrierFailureWarning, match="QP not solved"):
-        out = certificate(np.full((2, 2), 0.1), x)
+    # 0.185 m past the wall margin. Classic rps has no box: the wall asks for
+    # u_x <= 0.4 gamma (-0.185)^3 = -0.253 m/s, and the QP delivers it.
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    out = certificate(np.full((2, 2), 0.1), x)
+    assert certificate.failures == 0
+    assert out[0, 1] == pytest.approx(0.4 * GAMMA * (1.6 - RADIUS / 2 - 1.7) ** 3, abs=1e-6)
+    # With the opt-in box (|u| <= 0.2) coming back fast enough is impossible.
+    boxed = bc.create_single_integrator_barrier_certificate_with_boundary(bound_components=True)
+    with pytest.warns(BarrierFailureWarning, match="QP failed"):
+        out = boxed(np.full((2, 2), 0.1), x)
     np.testing.assert_array_equal(out, 0.0)
-    assert certificate.failures == 1
+    assert boxed.failures == 1
+    assert "QP failed (status" in boxed.last_status
 
 
 def test_infeasible_qp_from_a_safe_start_brakes() -> None:
@@ -272,7 +293,7 @@ def test_infeasible_qp_from_a_safe_start_brakes() -> None:
         boundary_points=[-1.0, 1.0, -0.15, 0.15]
     )
     x = np.array([[0.0, 0.0], [0.1, 0.1 - 0.1705]])
-    with pytest.warns(BarrierFailureWarning, match="QP not solved"):
+    with pytest.warns(BarrierFailureWarning, match="QP failed"):
         out = certificate(np.zeros((2, 2)), x)
     np.testing.assert_array_equal(out, 0.0)
     assert certificate.failures == 1
@@ -326,7 +347,8 @@ def test_inputs_are_not_modified_and_integer_inputs_work() -> None:
 
 def test_defaults_and_effective_radii() -> None:
     sig = inspect.signature(bc.create_single_integrator_barrier_certificate)
-    assert [p.default for p in sig.parameters.values()] == [100, 0.17, 0.2]
+    positional = [p for p in sig.parameters.values() if p.kind is not p.KEYWORD_ONLY]
+    assert [p.default for p in positional] == [100, 0.17, 0.2]
     assert tuple(
         inspect.signature(bc.create_single_integrator_barrier_certificate_with_boundary)
         .parameters["boundary_points"]
@@ -337,8 +359,10 @@ def test_defaults_and_effective_radii() -> None:
     assert bc.create_unicycle_barrier_certificate().safety_radius == pytest.approx(0.17)
     assert bc.create_uni_barrier_certificate().safety_radius == pytest.approx(0.25)
     v2 = bc.create_uni_barrier_certificate_with_boundary()
-    assert (v2.barrier_gain, v2.safety_radius, v2.projection_distance) == (150, 0.12, 0.03)
-    np.testing.assert_array_equal(v2.boundary, ARENA)
+    assert v2.si_certificate.barrier_gain == 150
+    assert v2.safety_radius == pytest.approx(0.18)  # 0.12 + 2 x 0.03 between the points
+    assert v2.projection_distance == 0.03
+    np.testing.assert_array_equal(v2.si_certificate.boundary, ARENA)
 
 
 def test_no_global_solver_options_are_changed() -> None:
