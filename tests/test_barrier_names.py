@@ -778,10 +778,29 @@ def test_scripts_using_every_name_run_through_the_console_command(script: str) -
 
 REFERENCE = {c: Path(f"/tmp/ref/{c}") for c in ("5f4b290", "8f00bdc", "b23069e")}
 
+#: Names whose certificates take obstacle points (the reference's with-boundary
+#: differential-drive version mishandles them; not compared).
+WITH_OBSTACLES = {
+    "create_unicycle_differential_drive_barrier_certificate",
+    "create_uni_barrier_certificate_with_boundary",
+}
+
+#: Projection distance of each unicycle name (its answers' w compared as l w).
+LOOK_AHEAD = {
+    **{name: 0.05 for name, *_ in CLASSIC_UNI + DD},
+    "create_uni_barrier_certificate": 0.05,
+    "create_uni_barrier_certificate_with_boundary": 0.03,
+}
+
 COMPARE = r"""
 import json, sys
 import numpy as np
 import rps.utilities.barrier_certificates as b
+if sys.argv[1] == "tight":  # undo the reference's loosened cvxopt options (module level)
+    from cvxopt import solvers
+    solvers.options.clear()
+    solvers.options.update(show_progress=False, reltol=1e-10, abstol=1e-10, feastol=1e-10,
+                           maxiters=200)
 cases = json.load(sys.stdin)
 out = {}
 for case in cases:
@@ -823,19 +842,37 @@ def test_against_the_reference_run_in_a_subprocess(commit: str) -> None:
             else:
                 u, x = np.vstack((rng.uniform(-0.2, 0.2, n), rng.uniform(-2, 2, n))), poses
             key = f"{name}/{k}"
-            cases.append({"name": name, "key": key, "u": u.tolist(), "x": x.tolist()})
-            ours[key] = getattr(module, name)()(u, x)
-    result = subprocess.run(
-        [sys.executable, "-c", COMPARE],
-        input=json.dumps(cases),
-        capture_output=True,
-        text=True,
-        env={**os.environ, "PYTHONPATH": str(REFERENCE[commit])},
-        timeout=300,
-        check=False,
-    )
-    assert result.returncode == 0, result.stderr
-    theirs = json.loads(result.stdout.strip().splitlines()[-1])
-    for key, answer in ours.items():
-        # The reference stops cvxopt at 1e-2 tolerances after at most 50 iterations.
-        np.testing.assert_allclose(answer, np.array(theirs[key]), atol=5e-3, err_msg=key)
+            case = {"name": name, "key": key, "u": u.tolist(), "x": x.tolist()}
+            args = [u, x]
+            if k == 2 and name in WITH_OBSTACLES:
+                # Obstacle points clear of every robot's point (a safe start).
+                obstacles = spread_points(rng, 4, 0.1, (1.0, 0.7))
+                gaps = np.linalg.norm(
+                    ahead(poses, 0.05)[:, :, None] - obstacles[:, None, :], axis=0
+                )
+                obstacles = obstacles[:, np.min(gaps, axis=0) > 0.25]
+                assert obstacles.shape[1] >= 1
+                case["obstacles"] = obstacles.tolist()
+                args.append(obstacles)
+            cases.append(case)
+            ours[key] = getattr(module, name)()(*args)
+    for mode, atol in (("tight", 1e-5), ("as_is", 0.03)):
+        result = subprocess.run(
+            [sys.executable, "-c", COMPARE, mode],
+            input=json.dumps(cases),
+            capture_output=True,
+            text=True,
+            env={**os.environ, "PYTHONPATH": str(REFERENCE[commit])},
+            timeout=300,
+            check=False,
+        )
+        assert result.returncode == 0, result.stderr
+        theirs = json.loads(result.stdout.strip().splitlines()[-1])
+        for key, answer in ours.items():
+            # "tight": the reference's code with cvxopt's tolerances at 1e-10 gives our
+            # answers; "as_is": its own 1e-2 tolerances and 50 iterations, centimetres per
+            # second off the optimum (compared as point velocities: [v; l w]).
+            scale = np.array([[1.0], [LOOK_AHEAD.get(key.split("/")[0], 1.0)]])
+            np.testing.assert_allclose(
+                scale * answer, scale * np.array(theirs[key]), atol=atol, err_msg=f"{mode} {key}"
+            )

@@ -108,9 +108,18 @@ class BarrierProblem:
         """Slack of every row at ``x`` over the most its left side can change in the box.
 
         ``(h - G x) / (|G| max(|lb|, |ub|))``, shape ``(m,)``: a row well above 0 cannot
-        become active unless the answer moves by that fraction of the box.
+        become active unless the answer moves by that fraction of the box. Unbounded
+        components count with the largest component of ``x`` or of the nominal input (a
+        scale for the working-set heuristic only: without a box no row is ever certain).
         """
-        reach = abs(self.G_rows) @ np.maximum(np.abs(self.lb), np.abs(self.ub))
+        box = np.maximum(np.abs(self.lb), np.abs(self.ub))
+        if not np.all(np.isfinite(box)):
+            scale = max(
+                float(np.max(np.abs(x), initial=0.0)),
+                float(np.max(np.abs(self.unconstrained_minimiser()), initial=0.0)),
+            )
+            box = np.where(np.isfinite(box), box, scale)
+        reach = abs(self.G_rows) @ box
         with np.errstate(invalid="ignore", divide="ignore"):
             ratio = (self.h - self.G_rows @ x) / reach
         return np.where(np.isfinite(reach), ratio, -np.inf)
