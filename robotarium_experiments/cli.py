@@ -41,6 +41,24 @@ def _build_parser() -> argparse.ArgumentParser:
     pacing.add_argument(
         "--real-time", action="store_true", help="always pace steps to 0.033 s of wall time"
     )
+    script.add_argument(
+        "--release",
+        choices=("classic", "v1", "v2"),
+        default=None,
+        help="the Robotarium release whose API the script uses: classic (5f4b290), v1 "
+        "(v1.0.0) or v2 (V2.0.0); default: detected from the names the script uses",
+    )
+    script.add_argument(
+        "--robot",
+        default=None,
+        help="robot model (default: the release's, GRITSbot for classic and v1, GTernal for v2)",
+    )
+    script.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="say on stderr, in one line, which release the script runs as and why",
+    )
 
     run = commands.add_parser(
         "run",
@@ -278,7 +296,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _run_script(args: argparse.Namespace) -> int:
-    from robotarium_sim.rps_shim import run_script
+    from robotarium_sim.rps_shim import run_script, testbed_takes_robot
+    from robotarium_sim.script_release import describe, detect_release
 
     overrides: dict[str, object] = {}
     if args.backend is not None:
@@ -289,8 +308,24 @@ def _run_script(args: argparse.Namespace) -> int:
         overrides["sim_in_real_time"] = False
     elif args.real_time:
         overrides["sim_in_real_time"] = True
+    if args.robot is not None:
+        if not testbed_takes_robot():
+            print("robotarium-sim: --robot: this testbed has one robot model", file=sys.stderr)
+            return 2
+        overrides["robot"] = args.robot
     try:
-        run_script(args.file, args.args, **overrides)
+        release = args.release
+        if release is None:
+            try:
+                release, evidence = detect_release(args.file)
+            except SyntaxError:
+                release = None  # running it raises the error with its traceback
+            else:
+                if args.verbose:
+                    print(f"robotarium-sim: {describe(release, evidence)}", file=sys.stderr)
+        elif args.verbose:
+            print(f"robotarium-sim: release {release} (--release)", file=sys.stderr)
+        run_script(args.file, args.args, release=release, **overrides)
     except FileNotFoundError as error:
         print(f"robotarium-sim: {error}", file=sys.stderr)
         return 2

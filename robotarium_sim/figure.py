@@ -34,6 +34,14 @@ def _placed(outline: np.ndarray, poses: np.ndarray) -> np.ndarray:
     return np.einsum("nij,vj->nvi", rotation, outline) + poses[:2].T[:, None, :]
 
 
+def is_interactive_backend() -> bool:
+    """Whether matplotlib's backend draws on screen (not Agg, pdf, svg, ...)."""
+    backend = plt.get_backend()
+    return backend.lower() not in {
+        name.lower() for name in backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
+    }
+
+
 class ArenaFigure:
     """Arena and robots drawn top-down.
 
@@ -57,10 +65,7 @@ class ArenaFigure:
         self._headings = LineCollection([], colors="k", linewidths=1.0, zorder=3)
         for artist in (self._wheels, self._bodies, self._headings):
             self.axes.add_collection(artist)
-        backend = plt.get_backend()
-        self.interactive = backend.lower() not in {
-            name.lower() for name in backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
-        }
+        self.interactive = is_interactive_backend()
         self.update(poses)
         if self.interactive:
             plt.ion()

@@ -1,8 +1,9 @@
 """The simulator scripts talk to: the classic ``rps.robotarium.Robotarium`` API on our backends.
 
-One control step: validate the commanded unicycle velocities, convert them to wheel speeds,
-clip them to the actuator limit (counting an actuator violation), let the backend advance
-``TIME_STEP`` seconds, read the new poses and run the testbed's safety checks.
+One control step: run the testbed's safety checks on the poses the script last read and on
+the commanded unicycle velocities (every release checks before it moves the robots), convert
+the commands to wheel speeds, clip them to the actuator limit, let the backend advance
+``TIME_STEP`` seconds and read the new poses.
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from robotarium_sim import constants, events
+from robotarium_sim import constants, events, report_text
 from robotarium_sim.backends import create_backend
 from robotarium_sim.backends.base import Backend
-from robotarium_sim.drive import clip_wheel_speeds, unicycle_to_wheels
+from robotarium_sim.drive import clip_wheel_speeds, unicycle_to_wheels, wheels_to_unicycle
 from robotarium_sim.safety import SafetyMonitor, SafetyReport
 
 
@@ -43,7 +44,16 @@ class Robotarium:
         Open PyBullet's window (pybullet backend only, when a display exists).
     backend_options : mapping, optional
         Passed to the backend, e.g. ``{"substeps": 4, "solver_iterations": 10}``.
+    release : {"v1", "classic"}
+        Whose end-of-run report :meth:`call_at_scripts_end` prints: v1.0.0's (8f00bdc, the
+        worst robot's figures) or the classic simulator's (5f4b290, totals, its collision
+        check the centres within one robot diameter); see :mod:`robotarium_sim.report_text`.
+        With ``"v1"`` a step keeps the wheel-clipped command, as v1.0.0 does.
     """
+
+    #: Words of the call-order errors (the release's own assertion text).
+    _POSES_TWICE = "Can only call get_poses() once per call of step()."
+    _STEP_WITHOUT_POSES = "Make sure to call get_poses before calling step() again."
 
     def __init__(
         self,
@@ -56,7 +66,11 @@ class Robotarium:
         seed: int | np.random.Generator | None = None,
         gui: bool = False,
         backend_options: Mapping[str, Any] | None = None,
+        release: str = "v1",
     ) -> None:
+        if release not in ("classic", "v1"):
+            raise ValueError(f"release must be 'classic' or 'v1', got {release!r}")
+        self.release = release
         poses = _initial_poses(number_of_robots, initial_conditions, seed)
         self.number_of_robots = poses.shape[1]
         self.show_figure = bool(show_figure)
@@ -85,6 +99,8 @@ class Robotarium:
         self._backend: Backend = create_backend(backend, poses, **options)
         self.poses = self._backend.poses()
         self.velocities = np.zeros((2, self.number_of_robots))
+        #: LED colours ``(3, N)`` rows ``[r; g; b]``, as v1.0.0 keeps them (state only).
+        self.leds = np.zeros((3, self.number_of_robots))
         self._monitor = SafetyMonitor(self.number_of_robots)
         events.set_listener(self._monitor.record_barrier_failure)
 
@@ -113,7 +129,7 @@ class Robotarium:
             If called twice without :meth:`step` in between, as on the testbed.
         """
         if self._poses_read:
-            raise RuntimeError("get_poses() can be called only once per step(); call step() first")
+            raise RuntimeError(self._POSES_TWICE)
         self._poses_read = True
         return self.poses.copy()
 
@@ -123,12 +139,7 @@ class Robotarium:
         Speeds beyond ``max_linear_velocity`` or ``max_angular_velocity`` are cut to the limit,
         as the testbed does; the wheel-speed check in :meth:`step` still sees the result.
         """
-        index = np.asarray(ids, dtype=np.int64).reshape(-1)
-        if index.size and (index.min() < 0 or index.max() >= self.number_of_robots):
-            raise ValueError(
-                f"ids must lie in [0, {self.number_of_robots - 1}], "
-                f"got {index.min()}..{index.max()}"
-            )
+        index = self._robot_ids(ids)
         commands = np.asarray(velocities, dtype=float)
         if commands.ndim == 1 and index.size == 1:
             commands = commands.reshape(2, 1)
@@ -152,14 +163,14 @@ class Robotarium:
             If :meth:`get_poses` was not called since the last step, as on the testbed.
         """
         if not self._poses_read:
-            raise RuntimeError("call get_poses() before each step(), as on the Robotarium")
+            raise RuntimeError(self._STEP_WITHOUT_POSES)
         self._poses_read = False
 
-        wheel_speeds, exceeded = clip_wheel_speeds(unicycle_to_wheels(self.velocities))
+        self._monitor.record_poses(self.poses, self._backend.touching_pairs())
+        wheel_speeds, exceeded = self._threshold()
         self._monitor.record_command(exceeded)
         self._backend.step(wheel_speeds)
         self.poses = self._backend.poses()
-        self._monitor.record_poses(self.poses, self._backend.touching_pairs())
 
         if self._view is not None:
             self._view.update(self.poses)
@@ -167,11 +178,27 @@ class Robotarium:
             self._pace()
 
     def call_at_scripts_end(self) -> None:
-        """Print the testbed's end-of-run report."""
-        print(self.safety_report.format(self.time_step))
+        """Print the testbed's end-of-run report in the words of :attr:`release`."""
+        print(report_text.classic_report(self._monitor.report, self.release, self.time_step))
 
     #: The V2 name of :meth:`call_at_scripts_end`.
     debug = call_at_scripts_end
+
+    def set_leds(self, ids: Sequence[int] | np.ndarray, leds: np.ndarray) -> None:
+        """Set the LED colours ``(3, len(ids))`` ``[r; g; b]`` of robots ``ids`` (v1.0.0).
+
+        Raises
+        ------
+        ValueError
+            If ``leds`` is not ``(3, len(ids))`` or an id is out of range.
+        """
+        index = self._robot_ids(ids)
+        colours = np.asarray(leds, dtype=float)
+        if colours.shape != (3, index.size):
+            raise ValueError(
+                f"leds must have shape (3, {index.size}) for {index.size} ids, got {colours.shape}"
+            )
+        self.leds[:, index] = colours
 
     # -- beyond the rps API --------------------------------------------------------------------
 
@@ -197,6 +224,35 @@ class Robotarium:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+    def _threshold(self) -> tuple[np.ndarray, np.ndarray]:
+        """The commanded velocities as wheel speeds clipped to the actuator limit.
+
+        Returns
+        -------
+        wheel_speeds : numpy.ndarray, shape (2, N)
+            ``[left; right]`` rad/s for the backend.
+        exceeded : numpy.ndarray of bool, shape (N,)
+            Robots whose command asked a wheel for more than the limit.
+        """
+        wheels = unicycle_to_wheels(self.velocities, self.wheel_radius, self.base_length)
+        wheel_speeds, exceeded = clip_wheel_speeds(wheels, self.max_wheel_velocity)
+        if self.release != "classic" and exceeded.any():
+            # v1.0.0 keeps the clipped command: a script that stops setting velocities drives
+            # on with it, and the actuator check does not fire again.
+            clipped = wheels_to_unicycle(wheel_speeds, self.wheel_radius, self.base_length)
+            self.velocities[:, exceeded] = clipped[:, exceeded]
+        return wheel_speeds, exceeded
+
+    def _robot_ids(self, ids: Sequence[int] | np.ndarray) -> np.ndarray:
+        """``ids`` as int64 ``(K,)``, each in ``[0, N)``; ValueError naming ``ids`` if not."""
+        index = np.asarray(ids, dtype=np.int64).reshape(-1)
+        if index.size and (index.min() < 0 or index.max() >= self.number_of_robots):
+            raise ValueError(
+                f"ids must lie in [0, {self.number_of_robots - 1}], "
+                f"got {index.min()}..{index.max()}"
+            )
+        return index
 
     def _pace(self) -> None:
         remaining = self.time_step - (time.perf_counter() - self._last_step_wall_time)

@@ -6,11 +6,16 @@ closer than ``COLLISION_DIAMETER`` collide; a commanded wheel speed over the lim
 actuator violation (the command is then clipped). We add two physics-level counts the
 reference cannot have: bodies touching in the physics engine, and barrier certificates that
 had to brake.
+
+The releases count the same events differently (classic 5f4b290: (robot, step) and
+(pair, step) totals, its collision check the centres closer than ``ROBOT_DIAMETER``; v1.0.0:
+the worst robot's events; V2.0.0: steps with a robot outside, (pair, step) collisions), so
+the report keeps each figure; :mod:`robotarium_sim.report_text` prints the ones a release
+prints.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -20,6 +25,7 @@ from robotarium_sim.constants import (
     ARENA,
     COLLISION_CHECK_OFFSET,
     COLLISION_DIAMETER,
+    ROBOT_DIAMETER,
     TIME_STEP,
 )
 
@@ -43,8 +49,15 @@ class SafetyReport:
     barrier_failures : int
         Certificate calls that found no safe input and braked.
     worst_robot_boundary_steps, worst_robot_collision_steps : int
-        The figures the Robotarium prints: the most steps any single robot spent outside the
-        arena, or in collision.
+        The most steps any single robot spent outside the arena, or in collision.
+    boundary_steps : int
+        Steps with at least one robot outside the arena (V2.0.0 prints this).
+    worst_robot_collision_events : int
+        The most (pair, step) collision events any single robot took part in (v1.0.0
+        prints this).
+    diameter_collisions : int
+        (pair, step) events with the robots' centres at most ``ROBOT_DIAMETER`` apart, the
+        classic (5f4b290) simulator's collision check.
     """
 
     steps: int = 0
@@ -56,6 +69,9 @@ class SafetyReport:
     worst_robot_boundary_steps: int = 0
     worst_robot_collision_steps: int = 0
     barrier_failure_messages: list[str] = field(default_factory=list)
+    boundary_steps: int = 0
+    worst_robot_collision_events: int = 0
+    diameter_collisions: int = 0
 
     @property
     def ok(self) -> bool:
@@ -74,26 +90,20 @@ class SafetyReport:
         data["ok"] = self.ok
         return data
 
-    def format(self, time_step: float = TIME_STEP) -> str:
-        """The report as the testbed prints it at the end of a script."""
-        lines = [
-            "##### DEBUG OUTPUT #####",
-            f"Your run of {self.steps} steps takes about "
-            f"{math.ceil(self.steps * time_step)} s of real time on the Robotarium.",
-        ]
-        findings = [
-            (self.worst_robot_boundary_steps, "iteration(s) with a robot outside the arena"),
-            (self.worst_robot_collision_steps, "iteration(s) with robots in collision"),
-            (self.actuator_violations, "iteration(s) over the wheel-speed limit (clipped)"),
-            (self.body_contacts, "robot-pair contact(s) between bodies in the physics engine"),
-            (self.barrier_failures, "barrier certificate failure(s); robots braked"),
-        ]
-        reported = [f"\t Simulation had {n} {what}." for n, what in findings if n]
-        if reported:
-            lines += reported
-        else:
-            lines.append("No errors in your simulation! Acceptance of your experiment is likely!")
-        return "\n".join(lines)
+    def format(self, time_step: float = TIME_STEP, release: str = "v1") -> str:
+        """The report as the classic API's ``call_at_scripts_end()`` prints it.
+
+        Parameters
+        ----------
+        time_step : float
+        release : {"classic", "v1", "v2"}
+            Whose words and figures: see :mod:`robotarium_sim.report_text`.
+        """
+        from robotarium_sim import report_text
+
+        if release == "v2":
+            return report_text.v2_report(self, time_step)
+        return report_text.classic_report(self, release, time_step)
 
 
 class SafetyMonitor:
@@ -104,17 +114,25 @@ class SafetyMonitor:
     number_of_robots : int
     arena : tuple of float
         ``(xmin, xmax, ymin, ymax)``.
+
+    Attributes
+    ----------
+    paused : bool
+        While True, steps are counted but no event is (V2.0.0's initialization phase, in
+        which robots drive onto the testbed, is not checked).
     """
 
     def __init__(self, number_of_robots: int, arena: tuple[float, float, float, float] = ARENA):
         self.report = SafetyReport()
+        self.paused = False
         self._arena = arena
         self._outside_steps = np.zeros(number_of_robots, dtype=np.int64)
         self._collision_steps = np.zeros(number_of_robots, dtype=np.int64)
+        self._collision_events = np.zeros(number_of_robots, dtype=np.int64)
 
     def record_command(self, wheel_limit_exceeded: np.ndarray) -> None:
         """Count an actuator violation if any robot's command was over the limit, shape ``(N,)``."""
-        if np.any(wheel_limit_exceeded):
+        if np.any(wheel_limit_exceeded) and not self.paused:
             self.report.actuator_violations += 1
 
     def record_poses(self, poses: np.ndarray, touching_pairs: np.ndarray) -> None:
@@ -128,22 +146,33 @@ class SafetyMonitor:
         """
         report = self.report
         report.steps += 1
+        if self.paused:
+            return
         xmin, xmax, ymin, ymax = self._arena
         x, y = poses[0], poses[1]
         outside = (x < xmin) | (x > xmax) | (y < ymin) | (y > ymax)
         self._outside_steps += outside
         report.boundary_violations += int(outside.sum())
+        report.boundary_steps += bool(outside.any())
 
         pairs = colliding_pairs(poses)
         if len(pairs):
             report.collisions += len(pairs)
-            self._collision_steps += np.bincount(pairs.ravel(), minlength=poses.shape[1]) > 0
+            events = np.bincount(pairs.ravel(), minlength=poses.shape[1])
+            self._collision_steps += events > 0
+            self._collision_events += events
+        report.diameter_collisions += len(
+            cKDTree(poses[:2].T).query_pairs(ROBOT_DIAMETER, output_type="ndarray")
+        )
         report.body_contacts += len(touching_pairs)
         report.worst_robot_boundary_steps = int(self._outside_steps.max(initial=0))
         report.worst_robot_collision_steps = int(self._collision_steps.max(initial=0))
+        report.worst_robot_collision_events = int(self._collision_events.max(initial=0))
 
     def record_barrier_failure(self, message: str) -> None:
         """Count a certificate that braked; keep its first few messages."""
+        if self.paused:
+            return
         self.report.barrier_failures += 1
         if len(self.report.barrier_failure_messages) < 10:
             self.report.barrier_failure_messages.append(message)

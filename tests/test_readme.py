@@ -16,5 +16,5 @@ def test_python_example_runs_clean() -> None:
         [sys.executable, "-c", example], capture_output=True, text=True, timeout=300, check=False
     )
     assert result.returncode == 0, result.stderr
-    assert "Your run of 300 steps" in result.stdout
+    assert "approximately 10 real seconds" in result.stdout  # ceil(300 * 0.033)
     assert "No errors in your simulation!" in result.stdout

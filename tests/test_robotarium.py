@@ -77,10 +77,10 @@ def test_generated_initial_conditions_follow_the_seed() -> None:
 def test_get_poses_and_step_alternate_as_on_the_testbed() -> None:
     robotarium = kinematic(ROW)
     robotarium.get_poses()
-    with pytest.raises(RuntimeError, match="once per step"):
+    with pytest.raises(RuntimeError, match=r"once per call of step\(\)\.$"):
         robotarium.get_poses()
     robotarium.step()
-    with pytest.raises(RuntimeError, match="before each step"):
+    with pytest.raises(RuntimeError, match=r"call get_poses before calling step\(\) again"):
         robotarium.step()
 
 
@@ -142,7 +142,8 @@ def test_reports_belong_to_one_instance() -> None:
             robotarium.get_poses()
             robotarium.set_velocities([0], np.array([[0.2], [0.0]]))
             robotarium.step()
-    assert outside.safety_report.boundary_violations == 2  # 1.59 + k * 0.0066 > 1.6 for k >= 2
+    # Each step checks the poses the script read before it: 1.59 + k * 0.0066 for k = 0, 1, 2.
+    assert outside.safety_report.boundary_violations == 1
     assert inside.safety_report.boundary_violations == 0
     assert inside.safety_report.ok
 
@@ -173,7 +174,7 @@ def test_call_at_scripts_end_prints_the_report(capsys: pytest.CaptureFixture[str
     robotarium.debug()
     out = capsys.readouterr().out
     assert out.count("##### DEBUG OUTPUT #####") == 2
-    assert "31 steps takes about 2 s" in out
+    assert "approximately 2 real seconds when deployed" in out  # ceil(31 * 0.033)
     assert "No errors in your simulation!" in out
 
 

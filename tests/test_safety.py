@@ -50,13 +50,18 @@ def test_monitor_counts_boundary_collision_and_actuator_events() -> None:
 def test_report_text_names_each_kind_of_event() -> None:
     clean = SafetyReport(steps=100).format()
     assert "No errors" in clean
-    assert "4 s of real time" in clean  # ceil(100 * 0.033)
+    assert "approximately 4 real seconds" in clean  # ceil(100 * 0.033)
     text = SafetyReport(
-        steps=10, worst_robot_collision_steps=3, actuator_violations=2, barrier_failures=1
+        steps=10,
+        worst_robot_collision_events=3,
+        actuator_violations=2,
+        barrier_failures=1,
+        body_contacts=5,
     ).format()
-    assert "3 iteration(s) with robots in collision" in text
-    assert "2 iteration(s) over the wheel-speed limit" in text
-    assert "1 barrier certificate failure(s)" in text
+    assert "\t Simulation had 3 iteration(s) where robots collided.\n" in text
+    assert "\t Simulation had 2 iteration(s) where the actuator limits of at least one" in text
+    assert "\t Simulation had 5 robot-pair contact(s) between bodies" in text
+    assert "\t Simulation had 1 barrier certificate failure(s)" in text
     assert "No errors" not in text
 
 
