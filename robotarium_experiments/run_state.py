@@ -22,6 +22,7 @@ from robotarium_experiments.plan import (
     response_walls,
 )
 from robotarium_experiments.results import SCHEMA_VERSION, PolicyOutcome, policy_entry
+from robotarium_experiments.scenario import DensitySpec
 from robotarium_sim.constants import MAX_LINEAR_VELOCITY
 
 FloatArray = NDArray[np.float64]
@@ -39,6 +40,8 @@ class RunState:
     figures: list[str] = field(default_factory=list)
     videos: list[dict[str, Any]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
+    #: Warnings found while running (a controller that did not converge), after the plan's.
+    warnings: list[str] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
     status: str = "complete"
     stopped_during: str | None = None
@@ -91,6 +94,10 @@ def build_results(state: RunState) -> dict[str, Any]:
             "power_weights": power.tolist(),
             "initial_poses": plan.initial_poses.T.tolist(),
         },
+        "density": {
+            "policies": density_entry(sc.density),
+            "targets": density_entry(sc.targets.density or sc.density),
+        },
         "targets": {
             "counts": list(sc.targets.counts),
             "sets_of_100": sc.targets.sets_of_100,
@@ -120,9 +127,18 @@ def build_results(state: RunState) -> dict[str, Any]:
             "tables": ["tables.md", "table1.csv", "table2.csv"]
             + (["response.csv"] if sc.response is not None else []),
         },
-        "warnings": list(plan.warnings),
+        "warnings": list(plan.warnings) + list(state.warnings),
         "notes": list(state.notes) + list(state.failures),
     }
+
+
+def density_entry(spec: DensitySpec) -> dict[str, Any]:
+    """results.json's description of a density: its kind, the Sigma reading of (23), and the
+    mixture's parameters where it has them."""
+    out: dict[str, Any] = {"kind": spec.kind, "sigma_reading": spec.reading}
+    if spec.kind == "gaussian_mixture":
+        out.update(weights=spec.weights, means=spec.means, covariances=spec.covariances)
+    return out
 
 
 def response_settings(state: RunState) -> dict[str, Any] | None:

@@ -64,10 +64,18 @@ def test_small_variant_of_each_bundled_scenario_runs(
     )
     captured = capsys.readouterr()
     assert code == 0, captured.err
-    assert captured.err == ""  # --quiet
     assert captured.out.strip() == str(out)
     data = load_results(out)
     assert data["scenario"] == name and data["status"] == "complete"
+    # --quiet leaves only the warnings: one per controller stopped at max_steps, the same in
+    # results.json.
+    unconverged = [n for n, e in data["policies"].items() if not e["converged"]]
+    lines = captured.err.splitlines()
+    assert [line.split()[1] for line in lines] == unconverged
+    assert all(line.startswith("warning: ") for line in lines)
+    assert [f"warning: {w}" for w in data["warnings"] if "did not converge" in w] == lines
+    tables = (out / "tables.md").read_text()
+    assert all(f"- {w}" in tables.split("## ")[0] for w in data["warnings"])  # at the top
     assert list(data["policies"]) == ["lloyd", "temporal", "power"]
     for entry in data["policies"].values():
         assert entry["steps"] <= 40
@@ -104,9 +112,12 @@ def test_paper_variant_with_figures(tmp_path: Path) -> None:
         "figures/fig1_voronoi.png",
         "figures/fig2_mw.png",
         "figures/fig3_two_robots.png",
+        "figures/fig4_lemma2.png",
         "figures/fig5_formations.png",
+        "figures/trajectories.png",
         "figures/costs.png",
         "figures/fig6_target_sets.png",
+        "figures/table2.png",
         "figures/time_distributions.png",
     ]
     for rel in data["figures"]:
@@ -289,7 +300,7 @@ def test_broken_figure_exit_1_and_the_rest_is_kept(tmp_path: Path, monkeypatch) 
     assert code == 1
     data = load_results(out)
     assert "figures/costs.png failed: RuntimeError: renderer bug" in data["notes"]
-    assert len(data["figures"]) == 6 and not (out / "figures" / "costs.png").exists()
+    assert len(data["figures"]) == 9 and not (out / "figures" / "costs.png").exists()
     assert [p.name for p in (out / "figures").iterdir() if p.name.startswith(".")] == []
 
 
@@ -328,6 +339,7 @@ def test_full_paper_run(tmp_path: Path) -> None:
     out = tmp_path / "paper"
     assert main(["run", str(SCENARIOS / "paper.yaml"), "--out", str(out), "--quiet"]) == 0
     data = load_results(out)
+    assert data["warnings"] == []
     for name, entry in data["policies"].items():
         assert entry["converged"], name
         assert entry["safety"]["collisions"] == 0, name
@@ -335,7 +347,7 @@ def test_full_paper_run(tmp_path: Path) -> None:
         assert entry["safety"]["barrier_failures"] == 0, name
     means = {n: e["targets"]["100000"]["owner"]["mean"] for n, e in data["policies"].items()}
     assert means["temporal"] < min(means["lloyd"], means["power"])
-    assert len(data["figures"]) == 7
+    assert len(data["figures"]) == 10
     prov = json.loads((out / "provenance.json").read_text())
     assert set(prov["phases_s"]) >= {"policy:lloyd", "targets", "figures"}
 
