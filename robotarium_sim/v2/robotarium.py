@@ -10,6 +10,7 @@ towards the safety checks. ``skip_initialization=True`` places the robots direct
 
 from __future__ import annotations
 
+import importlib
 import warnings
 from collections.abc import Mapping
 from typing import Any
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from robotarium_sim import report_text
+from robotarium_sim.utilities.random_draws import RandomSource, random_source
 from robotarium_sim.v2.robotarium_abc import DEFAULT_ROBOT, ARobotarium
 
 #: Keywords of V2's controller, barrier and checker in its initialization phase.
@@ -60,8 +62,10 @@ class Robotarium(ARobotarium):
     show_distance_rays, show_obstacles : bool
         What the figure draws.
     backend, seed, gui, backend_options
-        As :class:`robotarium_sim.robotarium.Robotarium`; ``seed`` also seeds the generated
-        poses and the phase's waypoints (V2 draws them from numpy's global state).
+        As :class:`robotarium_sim.robotarium.Robotarium`. ``seed`` (an int or a
+        :class:`numpy.random.Generator`) is the opt-in source of the generated poses and the
+        phase's waypoints; ``None`` draws them as V2 does, from numpy's global state (the
+        charger slots from Python's :mod:`random`), so ``np.random.seed`` reproduces a run.
     robot : str
         Robot model for the testbed (``"gternal"``).
     max_initialization_steps : int, optional
@@ -105,21 +109,20 @@ class Robotarium(ARobotarium):
                 "as V2.0.0 does",
                 stacklevel=2,
             )
-        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
-        self._rng = rng
+        # One source for every draw: the seed's generator, or numpy's global state.
+        self._random: RandomSource = random_source(seed)
+        rng = None if seed is None else self._random
         self.max_initialization_steps = max_initialization_steps
         count, goals = _deployment(number_of_robots, initial_conditions, rng)
         if skip_initialization:
             start = goals
         else:
-            from robotarium_sim.v2.utilities.misc import generate_initial_poses
-
             bounds = self.BOUNDARIES
-            start = generate_initial_poses(
+            start = _v2_utility("misc", "generate_initial_poses")(
                 count,
                 width=float(bounds[1] - bounds[0]) - self.ROBOT_DIAMETER,
                 height=float(bounds[3] - bounds[2]) - self.ROBOT_DIAMETER,
-                **_rng_keyword(generate_initial_poses, rng),
+                rng=rng,
             )
         super().__init__(
             number_of_robots=count,
@@ -134,7 +137,7 @@ class Robotarium(ARobotarium):
             show_distance_rays=show_distance_rays,
             sim_in_real_time=sim_in_real_time,
             backend=backend,
-            seed=rng,
+            seed=seed,
             gui=gui,
             backend_options=backend_options,
             robot=robot,
@@ -160,31 +163,28 @@ class Robotarium(ARobotarium):
         RuntimeError
             If ``max_initialization_steps`` is set and the phase takes longer.
         """
-        from robotarium_sim.v2.utilities.barrier_certificates import (
-            create_uni_barrier_certificate,
-        )
-        from robotarium_sim.v2.utilities.controllers import create_pose_controller_hybrid
-        from robotarium_sim.v2.utilities.misc import create_at_pose, determine_font_size
-
         goals = np.asarray(initial_conditions, dtype=float)
         n = self.number_of_robots
         print(f"Initializing {n} robots to initial conditions...")
         label = None
         if self._v2_view is not None:
             label = self._axes_handle.text(
-                0, -0.5, "...INITIALIZING...", fontsize=determine_font_size(self, 0.1),
+                0, -0.5, "...INITIALIZING...",
+                fontsize=_v2_utility("misc", "determine_font_size")(self, 0.1),
                 color="b", fontweight="bold", horizontalalignment="center",
                 verticalalignment="center", zorder=999,
             )  # fmt: skip
 
-        barrier = create_uni_barrier_certificate()
-        controller = create_pose_controller_hybrid(**INITIALIZATION_CONTROLLER)
-        at_pose = create_at_pose(**INITIALIZATION_AT_POSE)
+        barrier = _v2_utility("barrier_certificates", "create_uni_barrier_certificate")()
+        controller = _v2_utility("controllers", "create_pose_controller_hybrid")(
+            **INITIALIZATION_CONTROLLER
+        )
+        at_pose = _v2_utility("misc", "create_at_pose")(**INITIALIZATION_AT_POSE)
         everyone = np.arange(n)
 
         x = self.get_poses()
         self.step()
-        unstuck = _Unsticker(x, self.BOUNDARIES, self._rng)
+        unstuck = _Unsticker(x, self.BOUNDARIES, self._random)
         steps = 0
         while not at_pose(x, goals)[0]:
             if self.max_initialization_steps is not None and steps >= self.max_initialization_steps:
@@ -221,10 +221,11 @@ class _Unsticker:
     poses : numpy.ndarray, shape (3, N)
         Where the robots start; progress is measured from here.
     boundaries : numpy.ndarray, shape (4,)
-    rng : numpy.random.Generator
+    rng : RandomSource
+        Where the waypoints come from.
     """
 
-    def __init__(self, poses: np.ndarray, boundaries: np.ndarray, rng: np.random.Generator):
+    def __init__(self, poses: np.ndarray, boundaries: np.ndarray, rng: RandomSource):
         n = poses.shape[1]
         self._since = np.zeros(n, dtype=np.int64)
         self._anchor = poses.copy()
@@ -282,7 +283,7 @@ class _Unsticker:
 
 
 def _deployment(
-    number_of_robots: int, initial_conditions: np.ndarray, rng: np.random.Generator
+    number_of_robots: int, initial_conditions: np.ndarray, rng: RandomSource | None
 ) -> tuple[int, np.ndarray]:
     """The robot count and the float64 poses ``(3, N)`` the initialization phase drives to."""
     if isinstance(number_of_robots, bool) or not isinstance(number_of_robots, (int, np.integer)):
@@ -296,10 +297,8 @@ def _deployment(
     if count <= 0:
         raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
     if given.size == 0:
-        from robotarium_sim.v2.utilities.misc import generate_random_poses
-
-        goals = generate_random_poses(
-            count, spacing=0.5, width=2.75, height=1.75, **_rng_keyword(generate_random_poses, rng)
+        goals = _v2_utility("misc", "generate_random_poses")(
+            count, spacing=0.5, width=2.75, height=1.75, rng=rng
         )
         return count, np.asarray(goals, dtype=float)
     if given.shape != (3, count):
@@ -312,8 +311,14 @@ def _deployment(
     return count, given.copy()
 
 
-def _rng_keyword(function: Any, rng: np.random.Generator) -> dict[str, Any]:
-    """``{"rng": rng}`` when ``function`` takes ``rng=`` (our seedable V2 utilities do)."""
-    import inspect
-
-    return {"rng": rng} if "rng" in inspect.signature(function).parameters else {}
+def _v2_utility(module: str, name: str) -> Any:
+    """``name`` from V2's ``rps.utilities.<module>``: the V2 tree's module, or the classic
+    tree's where V2 kept the module unchanged (as ``robotarium-sim script`` aliases them)."""
+    v2_name = f"robotarium_sim.v2.utilities.{module}"
+    try:
+        found = importlib.import_module(v2_name)
+    except ModuleNotFoundError as error:
+        if error.name != v2_name:
+            raise
+        found = importlib.import_module(f"robotarium_sim.utilities.{module}")
+    return getattr(found, name)

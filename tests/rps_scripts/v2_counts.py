@@ -4,9 +4,7 @@ phase skipped so the robots start exactly where placed, V2's constants and debug
 import numpy as np
 import rps.robotarium as robotarium
 
-poses = np.array(
-    [[1.55, 1.55, 0, 0.12, 0, -1], [0, 0.5, 0, 0, 0.1, 0.5], [0, 0, 0, np.pi, 0, 0]]
-)
+poses = np.array([[1.55, 1.55, 0, 0.12, 0, -1], [0, 0.5, 0, 0, 0.1, 0.5], [0, 0, 0, np.pi, 0, 0]])
 r = robotarium.Robotarium(
     number_of_robots=6,
     show_figure=False,
