@@ -307,7 +307,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _run_script(args: argparse.Namespace) -> int:
-    from robotarium_sim.rps_shim import run_script, testbed_takes_robot
+    from robotarium_sim.rps_shim import run_script, accepts_robot_choice
     from robotarium_sim.script_release import describe, detect_release
 
     overrides: dict[str, object] = {}
@@ -320,7 +320,7 @@ def _run_script(args: argparse.Namespace) -> int:
     elif args.real_time:
         overrides["sim_in_real_time"] = True
     if args.robot is not None:
-        if not testbed_takes_robot():
+        if not accepts_robot_choice():
             print("robotarium-sim: --robot: this testbed has one robot model", file=sys.stderr)
             return 2
         overrides["robot"] = args.robot

@@ -75,7 +75,7 @@ def _takes(cls: type, keyword: str) -> bool:
     return keyword in inspect.signature(cls.__init__).parameters
 
 
-def testbed_takes_robot() -> bool:
+def accepts_robot_choice() -> bool:
     """Whether the testbed's ``Robotarium`` offers a choice of robot model (``robot=``)."""
     from robotarium_sim.robotarium import Robotarium
 

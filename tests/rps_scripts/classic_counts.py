@@ -10,7 +10,8 @@ import numpy as np
 import rps.robotarium as robotarium
 from rps.utilities.misc import at_pose
 
-poses = np.array(np.mat("1.55 1.55 0 0.12 0 -1; 0 0.5 0 0 0.1 0.5; 0 0 0 3.141592653589793 0 0"))
+rows = "1.55 1.55 0 0.12 0 -1; 0 0.5 0 0 0.1 0.5; 0 0 0 3.141592653589793 0 0"
+poses = np.array(np.mat(rows))  # noqa: NPY201 - the classic examples' idiom
 r = robotarium.Robotarium(
     number_of_robots=6, show_figure=False, sim_in_real_time=True, initial_conditions=poses
 )

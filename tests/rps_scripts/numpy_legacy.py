@@ -2,4 +2,4 @@
 
 import numpy as np
 
-print("np.mat:", np.array(np.mat("1 0.5; -0.5 0")).tolist())
+print("np.mat:", np.array(np.mat("1 0.5; -0.5 0")).tolist())  # noqa: NPY201
