@@ -307,7 +307,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _run_script(args: argparse.Namespace) -> int:
-    from robotarium_sim.rps_shim import run_script, accepts_robot_choice
+    from robotarium_sim.rps_shim import accepts_robot_choice, run_script
     from robotarium_sim.script_release import describe, detect_release
 
     overrides: dict[str, object] = {}

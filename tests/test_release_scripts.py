@@ -156,7 +156,7 @@ def test_np_mat_resolves_inside_a_run_only(capsys: pytest.CaptureFixture[str]) -
     assert code == 0
     assert out == "np.mat: [[1.0, 0.5], [-0.5, 0.0]]\n"
     assert "mat" not in vars(np)
-    with pytest.raises(AttributeError, match="np.mat"):
+    with pytest.raises(AttributeError, match=r"np\.mat"):
         runpy.run_path(str(SCRIPTS / "numpy_legacy.py"))
 
 

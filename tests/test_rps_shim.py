@@ -50,7 +50,7 @@ def test_tiny_script_runs_with_overrides(
     run_script(script, backend="kinematic", sim_in_real_time=False)
     out = capsys.readouterr().out
     assert "backend kinematic real_time False" in out
-    assert "20 steps" in out
+    assert "approximately 1 real seconds" in out  # ceil(20 * 0.033)
     assert "No errors in your simulation!" in out
 
 
