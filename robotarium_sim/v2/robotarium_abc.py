@@ -57,8 +57,8 @@ class ARobotarium(testbed.Robotarium, metaclass=ABCMeta):
     Notes
     -----
     ``use_distance_sensors``, ``obstacles`` and ``robot`` reach the testbed when its
-    constructor takes them (the sensors and GTernal model live there); until then they are
-    kept as attributes only.
+    constructor takes them (the sensors and GTernal model live there), with
+    ``sensor_model="v2"``; until then they are kept as attributes only.
     """
 
     TIME_STEP = 0.033  # s
@@ -136,6 +136,7 @@ class ARobotarium(testbed.Robotarium, metaclass=ABCMeta):
             robot=robot,
             use_distance_sensors=bool(use_distance_sensors),
             obstacles=obstacles,
+            sensor_model="v2",  # V2's readings and obstacle layout (M, end, coordinate)
         )
         super().__init__(
             number_of_robots,
