@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from robotarium_sim.v2.robotarium import Robotarium
+from robotarium_sim.utilities.random_draws import random_source
+from robotarium_sim.v2.robotarium import DeadlockBreaker, Robotarium
 from robotarium_sim.v2.robotarium_abc import ARobotarium
 
 GOALS = np.array([[0.3, -0.3], [0.2, -0.2], [0.0, np.pi / 2]])
@@ -216,3 +217,33 @@ def test_class_constants_are_v2s() -> None:
     assert Robotarium.MAX_ANGULAR_VELOCITY == pytest.approx(2 * 0.016 / 0.11 * 12.5)
     assert Robotarium.BOUNDARIES.tolist() == [-1.6, 1.6, -1.0, 1.0]
     assert Robotarium.DISTANCE_SENSORS_ORIENTATION[2, 2] == pytest.approx(math.pi / 4)
+
+
+def test_a_stuck_robot_detours_to_a_waypoint_near_it() -> None:
+    start = np.array([[1.55, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    goals = np.array([[0.0, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    breaker = DeadlockBreaker(start, Robotarium.BOUNDARIES, random_source(7))
+    calls = []
+
+    def controller(x: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        calls.append(goal[:, 0].copy())
+        # Robot 0 keeps asking to move; robot 1 is turning on the spot (|dxu| <= 0.1).
+        return np.array([[0.15], [0.0]]) if x[0, 0] > 1 else np.array([[0.0], [0.1]])
+
+    dxu = np.zeros((2, 2))
+    for step in range(152):
+        for i in (0, 1):
+            breaker.update(i, step, start, goals, dxu, controller)
+    # Robot 0 stuck for more than 150 steps: a detour, to a waypoint within 0.25 m (inside
+    # the arena in x: 1.55 + 0.25 is cut at the wall); robot 1's small command is progress.
+    assert breaker.detouring.tolist() == [True, False]
+    waypoint = breaker.waypoints[:, 0]
+    assert 1.3 <= waypoint[0] <= 1.6 and abs(waypoint[1]) <= 0.25 and abs(waypoint[2]) <= np.pi
+    # While detouring the robot is steered to the waypoint; once 0.1 m on, the detour ends.
+    calls.clear()
+    moved = start.copy()
+    moved[0, 0] -= 0.11
+    breaker.update(0, 152, moved, goals, dxu, controller)
+    np.testing.assert_array_equal(calls[0], waypoint)
+    np.testing.assert_array_equal(dxu[:, 0], [0.15, 0.0])
+    assert breaker.detouring.tolist() == [False, False]

@@ -184,7 +184,7 @@ class Robotarium(ARobotarium):
 
         x = self.get_poses()
         self.step()
-        unstuck = _Unsticker(x, self.BOUNDARIES, self._random)
+        unstuck = DeadlockBreaker(x, self.BOUNDARIES, self._random)
         steps = 0
         while not at_pose(x, goals)[0]:
             if self.max_initialization_steps is not None and steps >= self.max_initialization_steps:
@@ -213,7 +213,7 @@ class Robotarium(ARobotarium):
     call_at_scripts_end = debug
 
 
-class _Unsticker:
+class DeadlockBreaker:
     """The deadlock breaker of V2's initialization phase, per robot.
 
     Parameters
@@ -233,6 +233,16 @@ class _Unsticker:
         self._waypoints = np.zeros((3, n))
         self._bounds = boundaries
         self._rng = rng
+
+    @property
+    def detouring(self) -> np.ndarray:
+        """Robots on their way to a waypoint, bool ``(N,)``."""
+        return self._detour.copy()
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        """The robots' latest waypoints ``(3, N)`` (zeros for robots never detoured)."""
+        return self._waypoints.copy()
 
     def update(
         self,
@@ -271,15 +281,23 @@ class _Unsticker:
 
     def _new_waypoint(self, i: int, x: np.ndarray) -> None:
         xmin, xmax, ymin, ymax = (float(b) for b in self._bounds)
+        # V2 draws uniform(low=min(x + 0.25, xmax), high=max(x - 0.25, xmin)): from the upper
+        # end down, x, then y, then the heading; the same mapping of the same draws.
         self._waypoints[:, i] = (
-            self._rng.uniform(
-                max(x[0, i] - WAYPOINT_REACH, xmin), min(x[0, i] + WAYPOINT_REACH, xmax)
+            _between(
+                self._rng, min(x[0, i] + WAYPOINT_REACH, xmax), max(x[0, i] - WAYPOINT_REACH, xmin)
             ),
-            self._rng.uniform(
-                max(x[1, i] - WAYPOINT_REACH, ymin), min(x[1, i] + WAYPOINT_REACH, ymax)
+            _between(
+                self._rng, min(x[1, i] + WAYPOINT_REACH, ymax), max(x[1, i] - WAYPOINT_REACH, ymin)
             ),
-            self._rng.uniform(-np.pi, np.pi),
+            _between(self._rng, -np.pi, np.pi),
         )
+
+
+def _between(rng: RandomSource, start: float, end: float) -> float:
+    """``start + (end - start) * u`` for one uniform draw ``u`` (legacy ``uniform(start, end)``,
+    which also takes ``start > end``)."""
+    return start + (end - start) * float(rng.random_sample())
 
 
 def _deployment(
