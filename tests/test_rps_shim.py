@@ -80,3 +80,19 @@ def test_script_arguments_after_the_separator_reach_the_script(
     script.write_text("import sys\nprint('argv', sys.argv[1:])\n")
     assert main(["script", str(script), "--fast", "--", "-x", "1"]) == 0
     assert "argv ['-x', '1']" in capsys.readouterr().out
+
+
+def test_each_tree_has_its_robotarium_abc() -> None:
+    with rps_aliases("classic"):
+        import rps.robotarium as robotarium  # type: ignore[import-not-found]
+        from rps.robotarium_abc import RobotariumABC  # type: ignore[import-not-found]
+
+        assert issubclass(robotarium.Robotarium, RobotariumABC)
+    with rps_aliases("v2"):
+        import rps.robotarium as robotarium  # type: ignore[import-not-found]
+        from rps.robotarium_abc import ARobotarium  # type: ignore[import-not-found]
+        from rps.utilities.graph import cycleGL  # type: ignore[import-not-found]
+
+        assert issubclass(robotarium.Robotarium, ARobotarium)
+        assert cycleGL(3)[0].tolist() == [2.0, -1.0, -1.0]
+    assert "rps" not in sys.modules
