@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
+from robotarium_sim import report_text
 from robotarium_sim.constants import (
     ARENA,
     COLLISION_CHECK_OFFSET,
@@ -99,8 +100,6 @@ class SafetyReport:
         release : {"classic", "v1", "v2"}
             Whose words and figures: see :mod:`robotarium_sim.report_text`.
         """
-        from robotarium_sim import report_text
-
         if release == "v2":
             return report_text.v2_report(self, time_step)
         return report_text.classic_report(self, release, time_step)
