@@ -4,6 +4,7 @@ bundled scenario, bad files, the run directory, figures, video, Ctrl-C, and the 
 from __future__ import annotations
 
 import json
+import re
 import struct
 from pathlib import Path
 
@@ -247,7 +248,10 @@ def test_validate_prints_a_summary_and_the_resolved_file(capsys) -> None:
     args = ["validate", str(SCENARIOS / "paper_response.yaml"), "--set", "response.rate=0.25"]
     assert main(args) == 0
     out = capsys.readouterr().out
-    assert "; response on pybullet: 200 single events + 100 at 0.25/s, owner rule)" in out
+    assert "; response on pybullet: 200 single events + 100 at 0.25/s, owner rule; " in out
+    assert re.search(
+        r"; estimate: at most [0-9.]+ MB of memory, up to \d+ s of coverage runs\)", out
+    )
 
 
 def test_ctrl_c_exits_130_and_keeps_finished(tmp_path: Path, monkeypatch, capsys) -> None:
