@@ -1,1 +1,1 @@
-"""GRITSbot model files, installed as ``robotarium_sim.assets``."""
+"""Robot model files, installed as ``robotarium_sim.assets``."""

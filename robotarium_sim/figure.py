@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.backends import BackendFilter, backend_registry
 from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.lines import Line2D
 from matplotlib.patches import Rectangle
 
 from robotarium_sim.constants import ARENA, BODY_LENGTH, ROBOT_DIAMETER, WHEEL_RADIUS
@@ -65,6 +66,12 @@ class ArenaFigure:
         if self.interactive:
             plt.ion()
             plt.show()
+
+    def draw_obstacles(self, segments: np.ndarray) -> None:
+        """Draw line-segment obstacles ``(M, 2, 2)`` (``[segment, end, (x, y)]``) as the
+        reference draws them: grey lines of width 4."""
+        for (x1, y1), (x2, y2) in np.asarray(segments, dtype=float).reshape(-1, 2, 2):
+            self.axes.add_line(Line2D([x1, x2], [y1, y2], linewidth=4, color="0.5"))
 
     def update(self, poses: np.ndarray) -> None:
         """Move the robots to ``poses`` ``(3, N)``; render only on an interactive canvas."""

@@ -1,7 +1,7 @@
-"""Where the GRITSbot robot model lives.
+"""Where the robot models (GRITSbot, GTernal) live.
 
-The URDF ships inside the package as ``robotarium_sim.assets.urdf`` (the repository's
-``assets/urdf`` directory), so it is found through :mod:`importlib.resources` from a checkout,
+The URDFs ship inside the package as ``robotarium_sim.assets.urdf`` (the repository's
+``assets/urdf`` directory), so they are found through :mod:`importlib.resources` from a checkout,
 an editable install and a wheel alike.
 """
 
@@ -16,6 +16,8 @@ from pathlib import Path
 URDF_PACKAGE = "robotarium_sim.assets.urdf"
 #: File name of the GRITSbot model inside :data:`URDF_PACKAGE`.
 GRITSBOT_URDF = "gritsbot.urdf"
+#: File name of V2.0.0's GTernal model inside :data:`URDF_PACKAGE`.
+GTERNAL_URDF = "gternal.urdf"
 
 _files = contextlib.ExitStack()
 atexit.register(_files.close)
@@ -47,3 +49,8 @@ def urdf_path(name: str) -> Path:
 def gritsbot_urdf() -> str:
     """Path of the GRITSbot URDF as a string, ready for ``pybullet.loadURDF``."""
     return str(urdf_path(GRITSBOT_URDF))
+
+
+def gternal_urdf() -> str:
+    """Path of the GTernal URDF as a string, ready for ``pybullet.loadURDF``."""
+    return str(urdf_path(GTERNAL_URDF))

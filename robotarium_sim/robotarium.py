@@ -2,7 +2,8 @@
 
 One control step: validate the commanded unicycle velocities, convert them to wheel speeds,
 clip them to the actuator limit (counting an actuator violation), let the backend advance
-``TIME_STEP`` seconds, read the new poses and run the testbed's safety checks.
+``TIME_STEP`` seconds, read the new poses, run the testbed's safety checks and read the
+sensors (:mod:`robotarium_sim.sensors`).
 """
 
 from __future__ import annotations
@@ -18,7 +19,11 @@ from robotarium_sim import constants, events
 from robotarium_sim.backends import create_backend
 from robotarium_sim.backends.base import Backend
 from robotarium_sim.drive import clip_wheel_speeds, unicycle_to_wheels
+from robotarium_sim.robots import RobotSpec, robot_spec
 from robotarium_sim.safety import SafetyMonitor, SafetyReport
+from robotarium_sim.sensors import models as sensor_models
+from robotarium_sim.sensors.models import SensorModel
+from robotarium_sim.sensors.suite import SensorSuite, noise_generator, v1_attributes
 
 
 class Robotarium:
@@ -38,11 +43,26 @@ class Robotarium:
     backend : {"pybullet", "kinematic"}
         Physics: PyBullet (headless DIRECT mode) or exact unicycle integration.
     seed : int or numpy.random.Generator, optional
-        Seeds the generated initial conditions.
+        Seeds the generated initial conditions and, through a Generator of their own, all
+        sensor noise.
     gui : bool
         Open PyBullet's window (pybullet backend only, when a display exists).
     backend_options : mapping, optional
         Passed to the backend, e.g. ``{"substeps": 4, "solver_iterations": 10}``.
+    robot : {"gritsbot", "gternal"} or RobotSpec
+        The robot: the classic GRITSbot (base length 0.105 m) or V2.0.0's GTernal (0.11 m,
+        collider 0.01 m ahead of the axle). Sets the physics model, the unicycle-to-wheel
+        conversion and the wheel-speed check.
+    use_distance_sensors : bool
+        Read the 7 distance sensors each step (v1.0.0 and V2.0.0); they cast rays in the
+        physics against robots and obstacles.
+    obstacles : numpy.ndarray, shape (M, 2, 2), optional
+        Line segments, written as ``sensor_model`` says (v1: ``[[x1, x2], [y1, y2]]`` each).
+        On PyBullet they are walls the robots hit; the distance sensors see them on both
+        backends.
+    sensor_model : {"v1", "v2"} or SensorModel
+        Which release's readings to reproduce: obstacle layout, distance noise, units and
+        quirks (:mod:`robotarium_sim.sensors.models`).
     """
 
     def __init__(
@@ -56,7 +76,12 @@ class Robotarium:
         seed: int | np.random.Generator | None = None,
         gui: bool = False,
         backend_options: Mapping[str, Any] | None = None,
+        robot: str | RobotSpec = "gritsbot",
+        use_distance_sensors: bool = False,
+        obstacles: np.ndarray | None = None,
+        sensor_model: str | SensorModel = "v1",
     ) -> None:
+        self.robot = robot_spec(robot)
         poses = _initial_poses(number_of_robots, initial_conditions, seed)
         self.number_of_robots = poses.shape[1]
         self.show_figure = bool(show_figure)
@@ -68,11 +93,11 @@ class Robotarium:
         self.time_step = constants.TIME_STEP
         self.robot_diameter = constants.ROBOT_DIAMETER
         self.robot_radius = constants.ROBOT_RADIUS
-        self.wheel_radius = constants.WHEEL_RADIUS
-        self.base_length = constants.BASE_LENGTH
+        self.wheel_radius = self.robot.wheel_radius
+        self.base_length = self.robot.base_length
         self.max_linear_velocity = constants.MAX_LINEAR_VELOCITY
         self.max_angular_velocity = constants.MAX_ANGULAR_VELOCITY
-        self.max_wheel_velocity = constants.MAX_WHEEL_SPEED
+        self.max_wheel_velocity = self.robot.max_wheel_speed
         self.collision_offset = constants.COLLISION_CHECK_OFFSET
         self.collision_diameter = constants.COLLISION_DIAMETER
 
@@ -82,8 +107,19 @@ class Robotarium:
         elif gui:
             raise ValueError(f"gui=True needs backend='pybullet', got backend={backend!r}")
         self.backend_name = backend
-        self._backend: Backend = create_backend(backend, poses, **options)
+        self._backend: Backend = create_backend(backend, poses, robot=self.robot, **options)
         self.poses = self._backend.poses()
+        self._sensors = SensorSuite(
+            self._backend,
+            robot=self.robot,
+            model=sensor_models.sensor_model(sensor_model),
+            poses=self.poses,
+            use_distance_sensors=use_distance_sensors,
+            obstacles=obstacles,
+            rng=noise_generator(seed),
+        )
+        # v1.0.0's sensor constants, which its scripts read (r.encoder_counts_per_revolution).
+        self.__dict__.update(v1_attributes(self._sensors, obstacles))
         self.velocities = np.zeros((2, self.number_of_robots))
         self._monitor = SafetyMonitor(self.number_of_robots)
         events.set_listener(self._monitor.record_barrier_failure)
@@ -100,6 +136,7 @@ class Robotarium:
             from robotarium_sim.figure import ArenaFigure
 
             self._view = ArenaFigure(self.poses)
+            self._view.draw_obstacles(self._sensors.segments)
             self.figure, self.axes = self._view.figure, self._view.axes
 
     # -- the rps API ---------------------------------------------------------------------------
@@ -155,11 +192,15 @@ class Robotarium:
             raise RuntimeError("call get_poses() before each step(), as on the Robotarium")
         self._poses_read = False
 
-        wheel_speeds, exceeded = clip_wheel_speeds(unicycle_to_wheels(self.velocities))
+        wheel_speeds, exceeded = clip_wheel_speeds(
+            unicycle_to_wheels(self.velocities, self.wheel_radius, self.base_length),
+            self.max_wheel_velocity,
+        )
         self._monitor.record_command(exceeded)
         self._backend.step(wheel_speeds)
         self.poses = self._backend.poses()
         self._monitor.record_poses(self.poses, self._backend.touching_pairs())
+        self._sensors.update(self.poses)
 
         if self._view is not None:
             self._view.update(self.poses)
@@ -173,12 +214,69 @@ class Robotarium:
     #: The V2 name of :meth:`call_at_scripts_end`.
     debug = call_at_scripts_end
 
+    # -- sensors (v1.0.0 and V2.0.0) -----------------------------------------------------------
+
+    def get_distances(self) -> np.ndarray:
+        """The distance sensors' last readings, ``(7, N)``; -1 where nothing was read.
+
+        Before the first step, and always with the sensors off, every entry is the sensor
+        model's ``initial_distance`` (v1: -1, V2: NaN). v1 readings are fractions of the
+        1.2 m range, as v1.0.0 reports them; V2 readings are metres.
+        """
+        return self._sensors.distances.copy()
+
+    def get_distance_endpoints(self) -> np.ndarray:
+        """World ``(x, y)`` of the last readings' end points, ``(2, 7, N)`` (V2); NaN where
+        there was no reading.
+
+        Raises
+        ------
+        RuntimeError
+            If the distance sensors are off.
+        """
+        return self._sensors.distance_endpoints()
+
+    def transform_distance_readings(self) -> np.ndarray:
+        """v1.0.0's end points: ``(2, 7 N)``, robot after robot; NaN where nothing was read.
+
+        Raises
+        ------
+        RuntimeError
+            If the distance sensors are off.
+        """
+        return self._sensors.distance_end_points()
+
+    def get_encoders(self) -> np.ndarray:
+        """Wheel encoder counts since the start, int32 ``(2, N)`` ``[left; right]``."""
+        return self._sensors.encoders.counts()
+
+    def get_accelerations(self) -> np.ndarray:
+        """Accelerometer, robot frame (x forward, y left, z up), m/s^2, ``(3, N)``."""
+        return self._sensors.imu.accelerations.copy()
+
+    def get_gyros(self) -> np.ndarray:
+        """Gyro, robot frame, rad/s, ``(3, N)``."""
+        return self._sensors.imu.gyros.copy()
+
+    def get_magnetic_fields(self) -> np.ndarray:
+        """Magnetometer, robot frame, uT, ``(3, N)`` (zero under the v1 model, as v1.0.0)."""
+        return self._sensors.imu.magnetic_fields.copy()
+
+    def get_orientations(self) -> np.ndarray:
+        """Fused heading in degrees, ``[0, 360)``, ``(N,)``."""
+        return self._sensors.imu.orientations.copy()
+
     # -- beyond the rps API --------------------------------------------------------------------
 
     @property
     def safety_report(self) -> SafetyReport:
         """The counts so far (a snapshot; later steps do not change it)."""
         return copy.deepcopy(self._monitor.report)
+
+    @property
+    def obstacle_contacts(self) -> np.ndarray:
+        """Control steps in which each robot touched an obstacle so far, int ``(N,)``."""
+        return self._sensors.obstacle_contact_steps
 
     @property
     def backend(self) -> Backend:

@@ -1,1 +1,1 @@
-"""The GRITSbot URDF."""
+"""The robot URDFs: GRITSbot and GTernal."""

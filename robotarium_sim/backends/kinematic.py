@@ -7,8 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from robotarium_sim.constants import BASE_LENGTH, ROBOT_DIAMETER, TIME_STEP, WHEEL_RADIUS
+from robotarium_sim.backends.base import BodyMotion, RayHits
+from robotarium_sim.constants import ROBOT_DIAMETER, TIME_STEP
 from robotarium_sim.drive import wheels_to_unicycle
+from robotarium_sim.robots import RobotSpec, robot_spec
+from robotarium_sim.sensors.geometry import (
+    ray_circle_distances,
+    ray_segment_distances,
+    segment_point_distances,
+)
 
 
 def check_initial_poses(initial_poses: np.ndarray) -> np.ndarray:
@@ -79,7 +86,10 @@ class KinematicBackend:
 
     With wheel speeds held constant over a step, each robot moves on a circular arc (a
     straight segment when the turn rate is zero); this backend applies that arc with no
-    approximation. Robots pass through each other; :meth:`touching_pairs` only reports it.
+    approximation. Robots pass through each other and through obstacles; :meth:`touching_pairs`
+    and :meth:`obstacle_contacts` only report it. For the sensors, each robot's body is the
+    disc of its robot's ``diameter`` centred ``collider_offset`` ahead of the pose point (as
+    the reference simulators see robots), and rays are cast in the plane, exactly.
 
     Parameters
     ----------
@@ -87,8 +97,10 @@ class KinematicBackend:
         Rows ``[x; y; theta]``.
     time_step : float
         Seconds per :meth:`step`.
-    wheel_radius, base_length : float
-        Drive geometry, metres.
+    robot : str or RobotSpec
+        ``"gritsbot"`` or ``"gternal"``; sets the drive and body geometry.
+    wheel_radius, base_length : float, optional
+        Drive geometry, metres; the robot's when not given.
     """
 
     def __init__(
@@ -96,22 +108,31 @@ class KinematicBackend:
         initial_poses: np.ndarray,
         *,
         time_step: float = TIME_STEP,
-        wheel_radius: float = WHEEL_RADIUS,
-        base_length: float = BASE_LENGTH,
+        robot: str | RobotSpec = "gritsbot",
+        wheel_radius: float | None = None,
+        base_length: float | None = None,
     ) -> None:
         if not (np.isfinite(time_step) and time_step > 0):
             raise ValueError(f"time_step must be a positive number of seconds, got {time_step}")
+        self.robot: RobotSpec = robot_spec(robot)
         self._poses = check_initial_poses(initial_poses)
         self._poses[2] = wrap_angle(self._poses[2])
         self.number_of_robots: int = self._poses.shape[1]
         self.time_step: float = float(time_step)
-        self._wheel_radius = float(wheel_radius)
-        self._base_length = float(base_length)
+        self._wheel_radius = float(
+            self.robot.wheel_radius if wheel_radius is None else wheel_radius
+        )
+        self._base_length = float(self.robot.base_length if base_length is None else base_length)
+        self._wheel_angles = np.zeros((2, self.number_of_robots))
+        self._unicycle = np.zeros((2, self.number_of_robots))  # [v; w] of the last step
+        self._segments = np.zeros((0, 2, 2))
 
     def step(self, wheel_speeds: np.ndarray) -> None:
         """Advance one step with wheel speeds ``(2, N)`` ``[left; right]`` rad/s held."""
         speeds = check_wheel_speeds(wheel_speeds, self.number_of_robots)
-        v, w = wheels_to_unicycle(speeds, self._wheel_radius, self._base_length)
+        self._unicycle = wheels_to_unicycle(speeds, self._wheel_radius, self._base_length)
+        self._wheel_angles += speeds * self.time_step
+        v, w = self._unicycle
         theta = self._poses[2]
         dtheta = w * self.time_step
         # Chord of the arc: length v*T*sinc(dtheta/2) along the mid-step heading; numpy's sinc
@@ -127,8 +148,75 @@ class KinematicBackend:
         return self._poses.copy()
 
     def touching_pairs(self) -> np.ndarray:
-        """Pairs ``(K, 2)``, ``i < j``, whose body discs (diameter ROBOT_DIAMETER) overlap."""
-        return discs_overlapping(self._poses[:2])
+        """Pairs ``(K, 2)``, ``i < j``, whose body discs (the robot's diameter) overlap."""
+        return discs_overlapping(self._body_centres(), self.robot.diameter)
 
     def close(self) -> None:
         """Nothing to release; present for the Backend protocol."""
+
+    # -- sensor support ---------------------------------------------------------------------
+
+    def _body_centres(self) -> np.ndarray:
+        """Centres ``(2, N)`` of the body discs."""
+        heading = np.vstack((np.cos(self._poses[2]), np.sin(self._poses[2])))
+        return self._poses[:2] + self.robot.collider_offset * heading
+
+    def wheel_angles(self) -> np.ndarray:
+        """Integrated wheel speeds since the start, rad, ``(2, N)`` ``[left; right]``."""
+        return self._wheel_angles.copy()
+
+    def body_motion(self) -> BodyMotion:
+        """Level bodies at axle height, moving with the last step's ``[v; w]``."""
+        n = self.number_of_robots
+        theta = self._poses[2]
+        c, s = np.cos(theta), np.sin(theta)
+        rotation = np.zeros((n, 3, 3))
+        rotation[:, 0, 0], rotation[:, 0, 1] = c, -s
+        rotation[:, 1, 0], rotation[:, 1, 1] = s, c
+        rotation[:, 2, 2] = 1.0
+        v, w = self._unicycle
+        return BodyMotion(
+            position=np.vstack((self._poses[:2], np.full(n, self._wheel_radius))),
+            rotation=rotation,
+            linear_velocity=np.vstack((v * c, v * s, np.zeros(n))),
+            angular_velocity=np.vstack((np.zeros(n), np.zeros(n), w)),
+        )
+
+    def cast_rays(
+        self, origins: np.ndarray, directions: np.ndarray, length: float, owners: np.ndarray
+    ) -> RayHits:
+        """Rays in the plane (``z`` ignored) against the body discs and obstacle segments."""
+        start = np.asarray(origins, dtype=float)[:, :2]
+        rays = length * np.asarray(directions, dtype=float)[:, :2]
+        owner = np.asarray(owners, dtype=np.int64)
+        to_robots = ray_circle_distances(
+            start, rays, self._body_centres().T, 0.5 * self.robot.diameter
+        )
+        to_robots[np.arange(len(owner)), owner] = np.inf  # a ray never sees its own robot
+        nearest_robot = np.argmin(to_robots, axis=1)
+        robot_distance = to_robots[np.arange(len(owner)), nearest_robot]
+        distance = robot_distance
+        robot = np.where(np.isfinite(robot_distance), nearest_robot, -1)
+        obstacle = np.full(len(owner), -1, dtype=np.int64)
+        if len(self._segments):
+            to_walls = ray_segment_distances(start, rays, self._segments)
+            nearest_wall = np.argmin(to_walls, axis=1)
+            wall_distance = to_walls[np.arange(len(owner)), nearest_wall]
+            wall_first = wall_distance < robot_distance
+            distance = np.where(wall_first, wall_distance, robot_distance)
+            robot = np.where(wall_first, -1, robot)
+            obstacle = np.where(wall_first, nearest_wall, -1)
+        return RayHits(distance=distance, robot=robot.astype(np.int64), obstacle=obstacle)
+
+    def add_obstacles(self, segments: np.ndarray) -> None:
+        """Keep segments ``(M, 2, 2)`` for the rays; robots are not stopped by them."""
+        segments = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
+        self._segments = np.concatenate((self._segments, segments))
+
+    def obstacle_contacts(self) -> np.ndarray:
+        """Pairs ``(robot, obstacle)`` ``(K, 2)`` whose body disc overlaps the segment."""
+        if not len(self._segments):
+            return np.zeros((0, 2), dtype=np.int64)
+        gaps = segment_point_distances(self._body_centres().T, self._segments)
+        robot, obstacle = np.nonzero(gaps < 0.5 * self.robot.diameter)
+        return np.stack((robot, obstacle), axis=1).astype(np.int64)

@@ -21,6 +21,7 @@ import warnings
 
 import numpy as np
 
+from robotarium_sim.backends.base import BodyMotion, RayHits
 from robotarium_sim.backends.kinematic import (
     check_initial_poses,
     check_wheel_speeds,
@@ -28,8 +29,14 @@ from robotarium_sim.backends.kinematic import (
     wrap_angle,
 )
 from robotarium_sim.backends.pybullet_import import pybullet
-from robotarium_sim.constants import ROBOT_DIAMETER, TIME_STEP, WHEEL_RADIUS
-from robotarium_sim.model import gritsbot_urdf
+from robotarium_sim.constants import TIME_STEP
+from robotarium_sim.model import urdf_path
+from robotarium_sim.robots import RobotSpec, robot_spec
+from robotarium_sim.sensors.geometry import (
+    ray_circle_distances,
+    ray_segment_distances,
+    segment_crossings,
+)
 
 #: Physics substeps per control step (0.033 s / 2 = 16.5 ms each).
 DEFAULT_SUBSTEPS = 2
@@ -58,9 +65,19 @@ WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
 # Collision groups: wheels touch only the ground; bodies and casters touch the ground and bodies.
 _GROUND, _WHEEL, _BODY = 1, 2, 4
-# Centres closer than this are asked about contact; a body tilted onto a caster reaches a little
-# beyond its radius.
-_CANDIDATE_DISTANCE = ROBOT_DIAMETER + 0.02
+# Obstacles touch bodies only. A ray's own group is Bullet's default (1), which an object's mask
+# must contain for the ray to see it.
+_OBSTACLE = 8
+_RAY_GROUP = 1
+# Pose points closer than this plus twice the collider offset are asked about contact; a body
+# tilted onto a caster reaches a little beyond its radius.
+_CANDIDATE_MARGIN = 0.02
+#: Obstacles are boxes this thick (m) and tall, centred on their segment; robots' bodies hit
+#: their faces, and rays that hit a face are measured on to the segment itself.
+OBSTACLE_THICKNESS = 0.01
+OBSTACLE_HEIGHT = 0.15
+# PyBullet refuses larger ray batches.
+_MAX_RAYS_PER_BATCH = 16384
 
 
 def _display_available() -> bool:
@@ -92,6 +109,8 @@ class PyBulletBackend:
         Bound on each wheel motor's torque, N m.
     gui : bool
         Open PyBullet's viewer. Falls back to ``DIRECT`` with a warning when no display exists.
+    robot : str or RobotSpec
+        ``"gritsbot"`` (classic) or ``"gternal"`` (V2.0.0): which URDF is loaded.
 
     Attributes
     ----------
@@ -99,6 +118,7 @@ class PyBulletBackend:
         As given.
     gui : bool
         Whether the viewer really opened.
+    robot : RobotSpec
     """
 
     def __init__(
@@ -110,8 +130,13 @@ class PyBulletBackend:
         solver_iterations: int = DEFAULT_SOLVER_ITERATIONS,
         motor_torque: float = DEFAULT_MOTOR_TORQUE,
         gui: bool = False,
+        robot: str | RobotSpec = "gritsbot",
     ) -> None:
         self._client: int | None = None
+        self.robot: RobotSpec = robot_spec(robot)
+        self._obstacle_bodies: list[int] = []
+        self._obstacle_index: list[int] = []  # the segment each obstacle body stands for
+        self._segments = np.zeros((0, 2, 2))
         self._poses: np.ndarray | None = None  # read from PyBullet once per step, on demand
         poses = check_initial_poses(initial_poses)
         if not (math.isfinite(time_step) and time_step > 0):
@@ -157,7 +182,7 @@ class PyBulletBackend:
         if self.gui:
             pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
         self._ground = self._make_ground(cid)
-        self._robots = self._load_robots(cid, poses)
+        self._robots = self._load_robots(cid, poses, self.robot)
         first = self._robots[0]
         names = [
             pybullet.getJointInfo(first, j, physicsClientId=cid)[1].decode()
@@ -236,13 +261,13 @@ class PyBulletBackend:
         return ground
 
     @staticmethod
-    def _load_robots(cid: int, poses: np.ndarray) -> list[int]:
-        urdf = gritsbot_urdf()
+    def _load_robots(cid: int, poses: np.ndarray, robot: RobotSpec) -> list[int]:
+        urdf = str(urdf_path(robot.urdf))
         robots = []
         for x, y, theta in poses.T.tolist():
             body = pybullet.loadURDF(
                 urdf,
-                basePosition=[x, y, WHEEL_RADIUS],
+                basePosition=[x, y, robot.wheel_radius],
                 baseOrientation=pybullet.getQuaternionFromEuler([0.0, 0.0, theta]),
                 flags=URDF_FLAGS,
                 physicsClientId=cid,
@@ -332,7 +357,8 @@ class PyBulletBackend:
         # Only robots whose centres are near can touch; asking PyBullet for all N^2 pairs is slow.
         if self._poses is None:
             self._poses = self._read_poses()
-        candidates = discs_overlapping(self._poses[:2], _CANDIDATE_DISTANCE)
+        reach = self.robot.diameter + 2.0 * self.robot.collider_offset + _CANDIDATE_MARGIN
+        candidates = discs_overlapping(self._poses[:2], reach)
         found = []
         for i, j in candidates.tolist():
             points = pybullet.getContactPoints(
@@ -341,6 +367,214 @@ class PyBulletBackend:
             if any(point[8] <= 0.0 for point in points):
                 found.append((i, j))
         return np.array(found, dtype=np.int64).reshape(-1, 2)
+
+    # -- sensor support -----------------------------------------------------------------------
+
+    def wheel_angles(self) -> np.ndarray:
+        """The wheel joints' angles, rad, ``(2, N)`` ``[left; right]``; they start at 0."""
+        self._require_open()
+        cid, joints, get = self._client, self._joints, pybullet.getJointStates
+        angles = [
+            [state[0] for state in get(body, joints, physicsClientId=cid)] for body in self._robots
+        ]
+        return np.array(angles, dtype=np.float64).T
+
+    def body_motion(self) -> BodyMotion:
+        """The bases' poses and velocities, read from PyBullet (which reports them at the
+        centre of mass) and moved to the body frame's origin, the axle midpoint."""
+        self._require_open()
+        cid = self._client
+        rows = []
+        for body in self._robots:
+            position, orientation = pybullet.getBasePositionAndOrientation(
+                body, physicsClientId=cid
+            )
+            linear, angular = pybullet.getBaseVelocity(body, physicsClientId=cid)
+            rows.append((*position, *orientation, *linear, *angular))
+        data = np.array(rows, dtype=np.float64).T
+        rotation = _rotation_matrices(data[3:7])
+        lever = np.einsum("nij,j->in", rotation, self._com_offset)  # origin -> centre of mass
+        omega = data[10:13]
+        # v_origin = v_com + w x (origin - com)
+        velocity = data[7:10] - np.cross(omega, lever, axis=0)
+        return BodyMotion(data[0:3] - lever, rotation, velocity, omega)
+
+    def cast_rays(
+        self, origins: np.ndarray, directions: np.ndarray, length: float, owners: np.ndarray
+    ) -> RayHits:
+        """Cast the rays with ``rayTestBatch``, all robots' rays in each batch.
+
+        Rays see robot bodies and obstacles, never wheels or the ground. A ray that meets its
+        own robot goes on from inside it (Bullet ignores the body a ray starts in). A ray that
+        hits an obstacle's face is measured on to where it crosses the obstacle's segment, so
+        obstacles read as the zero-thickness segments scripts give; where that crossing lies
+        beyond the ray's length it sees nothing.
+
+        Bullet tests a ray against every body along its whole length, so each ray is first
+        cast only a little past the nearest robot disc or segment it meets in the plane (an
+        estimate from the poses); rays that hit nothing there are cast on to their full
+        length. Every answer is PyBullet's: the pieces cover each ray end to end.
+        """
+        self._require_open()
+        base = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+        unit = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+        owner = np.asarray(owners, dtype=np.int64).reshape(-1)
+        count = len(owner)
+        distance = np.full(count, np.inf)
+        uid = np.full(count, -1, dtype=np.int64)
+        near = np.zeros(count)
+        far = np.minimum(self._first_meeting_in_plane(base, unit, length, owner) + 0.02, length)
+        pending = np.arange(count)
+        robot_of, obstacle_of = self._body_tables()
+        for _ in range(6):  # at most: to the estimate, past the own body, on to the end
+            if not pending.size:
+                break
+            lo, hi = near[pending], far[pending]
+            hit_uid, fraction = self._ray_batch(
+                base[pending] + lo[:, None] * unit[pending],
+                base[pending] + hi[:, None] * unit[pending],
+            )
+            reached = lo + fraction * (hi - lo)
+            hit = hit_uid >= 0
+            own = hit & (robot_of[np.maximum(hit_uid, 0)] == owner[pending])
+            found = hit & ~own
+            distance[pending[found]] = reached[found]
+            uid[pending[found]] = hit_uid[found]
+            # Past its own robot a ray starts again inside it; a short cast that met nothing
+            # goes on to the ray's end.
+            near[pending[own]] = reached[own] + 1e-4
+            onward = ~hit & (hi < length)
+            near[pending[onward]] = hi[onward]
+            far[pending[onward]] = length
+            pending = pending[own | onward]
+        robot = np.where(uid >= 0, robot_of[np.maximum(uid, 0)], -1)
+        obstacle = np.where(uid >= 0, obstacle_of[np.maximum(uid, 0)], -1)
+        distance, obstacle = self._onto_segments(base, unit, length, distance, obstacle)
+        return RayHits(distance=distance, robot=robot, obstacle=obstacle)
+
+    def _first_meeting_in_plane(
+        self, origins: np.ndarray, unit: np.ndarray, length: float, owner: np.ndarray
+    ) -> np.ndarray:
+        """Per ray, the distance to the nearest other robot's disc (a little widened) or
+        segment in the plane, from the poses; ``inf`` where none lies within ``length``."""
+        if self._poses is None:
+            self._poses = self._read_poses()
+        heading = np.vstack((np.cos(self._poses[2]), np.sin(self._poses[2])))
+        centres = (self._poses[:2] + self.robot.collider_offset * heading).T
+        start, rays = origins[:, :2], length * unit[:, :2]
+        to_robots = ray_circle_distances(start, rays, centres, 0.5 * self.robot.diameter + 0.005)
+        to_robots[np.arange(len(owner)), owner] = np.inf
+        nearest = to_robots.min(axis=1)
+        if len(self._segments):
+            nearest = np.minimum(nearest, ray_segment_distances(start, rays, self._segments).min(1))
+        return nearest
+
+    def _ray_batch(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Object ids (``-1`` none) and hit fractions of rays ``(K, 3)`` -> ``(K, 3)``."""
+        ids, fractions = [], []
+        for first in range(0, len(starts), _MAX_RAYS_PER_BATCH):
+            results = pybullet.rayTestBatch(
+                starts[first : first + _MAX_RAYS_PER_BATCH].tolist(),
+                ends[first : first + _MAX_RAYS_PER_BATCH].tolist(),
+                collisionFilterMask=_BODY | _OBSTACLE,
+                physicsClientId=self._client,
+            )
+            ids.extend(result[0] for result in results)
+            fractions.extend(result[2] for result in results)
+        return np.array(ids, dtype=np.int64), np.array(fractions, dtype=np.float64)
+
+    def _body_tables(self) -> tuple[np.ndarray, np.ndarray]:
+        """Robot index and obstacle (segment) index by PyBullet body id, ``-1`` for others."""
+        size = max([*self._robots, *self._obstacle_bodies, 0]) + 1
+        robot_of = np.full(size, -1, dtype=np.int64)
+        robot_of[self._robots] = np.arange(len(self._robots))
+        obstacle_of = np.full(size, -1, dtype=np.int64)
+        obstacle_of[self._obstacle_bodies] = self._obstacle_index
+        return robot_of, obstacle_of
+
+    def _onto_segments(
+        self,
+        origins: np.ndarray,
+        unit: np.ndarray,
+        length: float,
+        distance: np.ndarray,
+        obstacle: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Measure rays that hit an obstacle's face on to its segment (see :meth:`cast_rays`)."""
+        rays = np.flatnonzero(obstacle >= 0)
+        if not rays.size:
+            return distance, obstacle
+        segments = self._segments[obstacle[rays]]
+        # Look far along the ray: at a glancing hit the segment lies well past the face.
+        reach = 1e3
+        along = reach * segment_crossings(
+            origins[rays, :2], reach * unit[rays, :2], segments[:, 0], segments[:, 1]
+        )
+        # No crossing: the ray clipped the box's end (or a corner); the face distance stands.
+        crossed = np.isfinite(along)
+        beyond = crossed & (along > length)
+        distance = distance.copy()
+        obstacle = obstacle.copy()
+        distance[rays[crossed & ~beyond]] = along[crossed & ~beyond]
+        distance[rays[beyond]] = np.inf
+        obstacle[rays[beyond]] = -1
+        return distance, obstacle
+
+    def add_obstacles(self, segments: np.ndarray) -> None:
+        """Add each segment ``(M, 2, 2)`` as a static box :data:`OBSTACLE_THICKNESS` thick and
+        :data:`OBSTACLE_HEIGHT` tall centred on it (a segment of zero length only for rays,
+        which never see it)."""
+        self._require_open()
+        cid = self._client
+        segments = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 2)
+        first = len(self._segments)
+        self._segments = np.concatenate((self._segments, segments))
+        for m, (a, b) in enumerate(segments):
+            span = float(np.hypot(*(b - a)))
+            if not span > 1e-9:
+                continue
+            half = [0.5 * span, 0.5 * OBSTACLE_THICKNESS, 0.5 * OBSTACLE_HEIGHT]
+            middle = 0.5 * (a + b)
+            yaw = math.atan2(b[1] - a[1], b[0] - a[0])
+            body = pybullet.createMultiBody(
+                baseMass=0.0,
+                baseCollisionShapeIndex=pybullet.createCollisionShape(
+                    pybullet.GEOM_BOX, halfExtents=half, physicsClientId=cid
+                ),
+                baseVisualShapeIndex=pybullet.createVisualShape(
+                    pybullet.GEOM_BOX,
+                    halfExtents=half,
+                    rgbaColor=[0.5, 0.5, 0.5, 1.0],
+                    physicsClientId=cid,
+                ),
+                basePosition=[middle[0], middle[1], 0.5 * OBSTACLE_HEIGHT],
+                baseOrientation=pybullet.getQuaternionFromEuler([0.0, 0.0, yaw]),
+                physicsClientId=cid,
+            )
+            pybullet.changeDynamics(body, -1, restitution=0.0, physicsClientId=cid)
+            pybullet.setCollisionFilterGroupMask(
+                body, -1, _OBSTACLE, _BODY | _RAY_GROUP, physicsClientId=cid
+            )
+            self._obstacle_bodies.append(body)
+            self._obstacle_index.append(first + m)
+        for body in self._robots:
+            pybullet.setCollisionFilterGroupMask(
+                body, -1, _BODY, _GROUND | _BODY | _OBSTACLE, physicsClientId=cid
+            )
+
+    def obstacle_contacts(self) -> np.ndarray:
+        """Pairs ``(robot, obstacle)`` ``(K, 2)`` in PyBullet's contact list with a contact
+        distance ``<= 0``, sorted."""
+        self._require_open()
+        cid = self._client
+        robot_of = {body: i for i, body in enumerate(self._robots)}
+        found = set()
+        for index, body in zip(self._obstacle_index, self._obstacle_bodies, strict=True):
+            for point in pybullet.getContactPoints(bodyA=body, physicsClientId=cid):
+                robot = robot_of.get(point[2])
+                if robot is not None and point[8] <= 0.0:
+                    found.add((robot, index))
+        return np.array(sorted(found), dtype=np.int64).reshape(-1, 2)
 
     def close(self) -> None:
         """Disconnect the physics server. Safe to call more than once."""
@@ -366,3 +600,16 @@ class PyBulletBackend:
     def _require_open(self) -> None:
         if self._client is None:
             raise RuntimeError("this PyBulletBackend is closed")
+
+
+def _rotation_matrices(quaternions: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``(N, 3, 3)`` of unit quaternions ``(4, N)`` ``[x; y; z; w]``."""
+    x, y, z, w = quaternions
+    return np.stack(
+        (
+            np.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)), -1),
+            np.stack((2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)), -1),
+            np.stack((2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), -1),
+        ),
+        axis=1,
+    )

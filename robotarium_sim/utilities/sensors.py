@@ -1,0 +1,185 @@
+"""V2.0.0's ``rps.utilities.sensors``: the distance sensors simulated on 2-D segments.
+
+These are the reference's pure functions (same names, arguments and results): rays from
+each robot's 7 sensors against line-segment obstacles and, in :func:`simulate_distance_sensors`,
+the other robots as discs. The simulator itself measures in its physics
+(:mod:`robotarium_sim.sensors`); these functions are for scripts that call them directly.
+Differences, both opt-in: the keyword ``rng`` (a seed or a Generator; fresh entropy by
+default, where the reference uses ``numpy.random``'s global state), and bad arguments raise
+``ValueError`` naming the argument.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robotarium_sim.sensors.geometry import ray_circle_distances, ray_segment_distances
+from robotarium_sim.sensors.noise import two_draw_distance_readings
+from robotarium_sim.utilities.misc import RngLike, as_generator
+
+
+def _checked(
+    poses: np.ndarray, obstacles: np.ndarray | None, orientation: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim != 2 or poses.shape[0] != 3:
+        raise ValueError(f"poses must have shape (3, N), got {poses.shape}")
+    orientation = np.asarray(orientation, dtype=float)
+    if orientation.ndim != 2 or orientation.shape[0] != 3:
+        raise ValueError(
+            f"distance_sensors_orientation must have shape (3, S), got {orientation.shape}"
+        )
+    if obstacles is None or np.size(obstacles) == 0:
+        segments = np.zeros((0, 2, 2))
+    else:
+        segments = np.asarray(obstacles, dtype=float)
+        if segments.ndim != 3 or segments.shape[1:] != (2, 2):
+            raise ValueError(f"obstacles must have shape (M, 2, 2), got {segments.shape}")
+    return poses, segments, orientation
+
+
+def _rays(
+    poses: np.ndarray, orientation: np.ndarray, distance_sensor_range: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Origins and full-length ray vectors ``(N S, 2)``, robot-major."""
+    c, s = np.cos(poses[2])[:, None], np.sin(poses[2])[:, None]
+    x = poses[0][:, None] + c * orientation[0] - s * orientation[1]
+    y = poses[1][:, None] + s * orientation[0] + c * orientation[1]
+    angle = poses[2][:, None] + orientation[2]
+    origins = np.stack((x, y), axis=-1).reshape(-1, 2)
+    rays = distance_sensor_range * np.stack((np.cos(angle), np.sin(angle)), -1).reshape(-1, 2)
+    return origins, rays
+
+
+def _readings(
+    nearest: np.ndarray,
+    shape: tuple[int, int],
+    distance_sensor_range: float,
+    distance_sensor_error: float,
+    distance_sensor_dropout_prob: float,
+    distance_sensor_outlier_prob: float,
+    rng: RngLike,
+) -> np.ndarray:
+    readings = two_draw_distance_readings(
+        nearest.reshape(shape).T,
+        distance_range=distance_sensor_range,
+        error=distance_sensor_error,
+        dropout_prob=distance_sensor_dropout_prob,
+        outlier_prob=distance_sensor_outlier_prob,
+        rng=as_generator(rng),
+    )
+    return np.ascontiguousarray(readings)
+
+
+def simulate_distance_sensors_without_robots(
+    poses: np.ndarray,
+    obstacles: np.ndarray | None,
+    distance_sensors_orientation: np.ndarray,
+    distance_sensor_range: float,
+    distance_sensor_error: float,
+    distance_sensor_dropout_prob: float,
+    distance_sensor_outlier_prob: float,
+    *,
+    rng: RngLike = None,
+) -> np.ndarray:
+    """Distance readings of every robot's sensors against the obstacles only.
+
+    Sensors sit at ``distance_sensors_orientation`` from the pose point (no collider offset,
+    as the reference).
+
+    Parameters
+    ----------
+    poses : numpy.ndarray, shape (3, N)
+    obstacles : numpy.ndarray, shape (M, 2, 2), or None
+        ``obstacles[m, 0]`` and ``obstacles[m, 1]`` are the ``(x, y)`` ends of segment m.
+    distance_sensors_orientation : numpy.ndarray, shape (3, S)
+        Robot-frame x, y and heading of each sensor.
+    distance_sensor_range : float
+        Metres; only what is closer is seen.
+    distance_sensor_error : float
+        Standard deviation of a reading as a fraction of the true distance.
+    distance_sensor_dropout_prob, distance_sensor_outlier_prob : float
+        Probabilities of a lost reading (-1) and of a uniform one over the range.
+    rng : int or numpy.random.Generator, optional
+        Keyword only: the noise's source.
+
+    Returns
+    -------
+    numpy.ndarray, shape (S, N)
+        Readings in metres; -1 where nothing was seen or the reading was lost.
+    """
+    poses, segments, orientation = _checked(poses, obstacles, distance_sensors_orientation)
+    origins, rays = _rays(poses, orientation, distance_sensor_range)
+    nearest = np.full(len(origins), np.inf)
+    if len(segments):
+        nearest = ray_segment_distances(origins, rays, segments).min(axis=1)
+    return _readings(
+        nearest,
+        (poses.shape[1], orientation.shape[1]),
+        distance_sensor_range,
+        distance_sensor_error,
+        distance_sensor_dropout_prob,
+        distance_sensor_outlier_prob,
+        rng,
+    )
+
+
+def simulate_distance_sensors(
+    poses: np.ndarray,
+    obstacles: np.ndarray | None,
+    distance_sensors_orientation: np.ndarray,
+    robot_diameter: float,
+    robot_center_offset: float,
+    distance_sensor_range: float,
+    distance_sensor_error: float,
+    distance_sensor_dropout_prob: float,
+    distance_sensor_outlier_prob: float,
+    *,
+    rng: RngLike = None,
+) -> np.ndarray:
+    """Distance readings of every robot's sensors against the obstacles and the other robots.
+
+    Each robot is a disc of ``robot_diameter`` centred ``robot_center_offset`` ahead of its
+    pose point, and its sensors sit at ``distance_sensors_orientation`` from that centre. A
+    disc is seen, as in the reference, where the ray enters it at a distance of at least 0 and
+    its centre projects onto the ray within the range.
+
+    Parameters
+    ----------
+    poses, obstacles, distance_sensors_orientation
+        As :func:`simulate_distance_sensors_without_robots`.
+    robot_diameter : float
+        Metres.
+    robot_center_offset : float
+        Metres ahead of the pose point.
+    distance_sensor_range, distance_sensor_error, distance_sensor_dropout_prob,
+    distance_sensor_outlier_prob, rng
+        As :func:`simulate_distance_sensors_without_robots`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (S, N)
+        Readings in metres; -1 where nothing was seen or the reading was lost.
+    """
+    poses, segments, orientation = _checked(poses, obstacles, distance_sensors_orientation)
+    centred = poses.copy()
+    centred[:2] += robot_center_offset * np.vstack((np.cos(poses[2]), np.sin(poses[2])))
+    origins, rays = _rays(centred, orientation, distance_sensor_range)
+    sensors = orientation.shape[1]
+    to_robots = ray_circle_distances(
+        origins, rays, centred[:2].T, 0.5 * robot_diameter, rule="centre_in_range"
+    )
+    owner = np.repeat(np.arange(poses.shape[1]), sensors)
+    to_robots[np.arange(len(owner)), owner] = np.inf
+    nearest = to_robots.min(axis=1) if to_robots.size else np.full(len(origins), np.inf)
+    if len(segments):
+        nearest = np.minimum(nearest, ray_segment_distances(origins, rays, segments).min(axis=1))
+    return _readings(
+        nearest,
+        (poses.shape[1], sensors),
+        distance_sensor_range,
+        distance_sensor_error,
+        distance_sensor_dropout_prob,
+        distance_sensor_outlier_prob,
+        rng,
+    )
