@@ -165,6 +165,7 @@ def test_wheel_ships_the_urdf(tmp_path: Path) -> None:
     wheel = _build_wheel(_copy_sources(tmp_path / "src"), tmp_path / "dist")
     with zipfile.ZipFile(wheel) as archive:
         assert WHEEL_MEMBER in archive.namelist()
+        assert "robotarium_sim/assets/urdf/gternal.urdf" in archive.namelist()
         # pyproject.toml lists packages by hand: every package of the tree must be shipped.
         for top in ("robotarium_sim", "coverage_policies", "robotarium_experiments"):
             for init in (REPO / top).rglob("__init__.py"):

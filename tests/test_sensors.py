@@ -1,5 +1,8 @@
 """Sensors from the physics: distance sensors, wheel encoders, IMU, obstacles; the V2 utilities."""
 
+# The V2 utilities draw from numpy's global state, as the reference; their tests seed it.
+# ruff: noqa: NPY002
+
 from __future__ import annotations
 
 import math
@@ -693,6 +696,37 @@ def test_simulate_distance_sensors_geometry_and_noise() -> None:
         simulate_distance_sensors(poses[:2], None, o, 0.11, 0.01, 1.2, 0.03, 0.035, 0.014)
     with pytest.raises(ValueError, match="obstacles"):
         simulate_distance_sensors(poses, np.zeros((2, 2)), o, 0.11, 0.01, 1.2, 0.03, 0.035, 0.014)
+
+
+def test_simulate_distance_sensors_draws_in_the_reference_order() -> None:
+    # One robot, its front sensor 0.6 m from a wall: with numpy's global state the function
+    # draws rand (dropout), rand (outlier), randn (error) for that reading only.
+    poses = np.zeros((3, 1))
+    o = p.DISTANCE_SENSORS_ORIENTATION
+    for seed in range(20):
+        np.random.seed(seed)
+        dropout, outlier, z = np.random.rand(), np.random.rand(), np.random.randn()
+        if dropout < 0.035:
+            expected = -1.0
+        elif outlier < 0.014:
+            np.random.seed(seed)
+            np.random.rand(2)
+            expected = np.random.uniform(0.0, 1.2)
+        else:
+            expected = 0.6 + 0.03 * 0.6 * z
+        np.random.seed(seed)
+        readings = simulate_distance_sensors_without_robots(
+            poses, WALL_ROWS, o, 1.2, 0.03, 0.035, 0.014
+        )
+        assert readings[FRONT, 0] == pytest.approx(expected, abs=1e-15)
+        assert np.all(np.delete(readings[:, 0], FRONT) == -1.0)
+    # A RandomState and a Generator are accepted and leave the global state alone.
+    np.random.seed(1)
+    before = np.random.get_state()[1].copy()
+    simulate_distance_sensors(poses, WALL_ROWS, o, 0.11, 0.01, 1.2, 0.03, 0.035, 0.014, rng=3)
+    state = np.random.RandomState(2)
+    simulate_distance_sensors(poses, WALL_ROWS, o, 0.11, 0.01, 1.2, 0.03, 0.035, 0.014, rng=state)
+    np.testing.assert_array_equal(np.random.get_state()[1], before)
 
 
 def test_v2_utilities_reexport() -> None:

@@ -4,18 +4,25 @@ These are the reference's pure functions (same names, arguments and results): ra
 each robot's 7 sensors against line-segment obstacles and, in :func:`simulate_distance_sensors`,
 the other robots as discs. The simulator itself measures in its physics
 (:mod:`robotarium_sim.sensors`); these functions are for scripts that call them directly.
-Differences, both opt-in: the keyword ``rng`` (a seed or a Generator; fresh entropy by
-default, where the reference uses ``numpy.random``'s global state), and bad arguments raise
+By default the noise is drawn from numpy's global state one number at a time in the
+reference's order, so after the same ``np.random.seed`` the readings are the reference's,
+bit for bit. Differences, both opt-in or on error only: the keyword ``rng`` (a seed, a
+Generator or a RandomState, leaving the global state alone), and bad arguments raise
 ``ValueError`` naming the argument.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from robotarium_sim.sensors.geometry import ray_circle_distances, ray_segment_distances
-from robotarium_sim.sensors.noise import two_draw_distance_readings
-from robotarium_sim.utilities.misc import RngLike, as_generator
+from robotarium_sim.utilities.misc import as_generator
+
+#: What ``rng`` accepts: None (numpy's global state, as the reference), an integer seed, a
+#: Generator, or a legacy RandomState.
+RandomLike = int | np.random.Generator | np.random.RandomState | None
 
 
 def _checked(
@@ -51,24 +58,43 @@ def _rays(
     return origins, rays
 
 
+def _draws(
+    rng: RandomLike,
+) -> tuple[Callable[[], float], Callable[..., float], Callable[[], float]]:
+    """Uniform, uniform-on-an-interval and standard-normal draws of one number each."""
+    if rng is None:  # numpy's global state, as the reference
+        return np.random.rand, np.random.uniform, np.random.randn
+    if isinstance(rng, np.random.RandomState):
+        return rng.rand, rng.uniform, rng.randn
+    generator = as_generator(rng)
+    return generator.random, generator.uniform, generator.standard_normal
+
+
 def _readings(
     nearest: np.ndarray,
-    shape: tuple[int, int],
     distance_sensor_range: float,
     distance_sensor_error: float,
     distance_sensor_dropout_prob: float,
     distance_sensor_outlier_prob: float,
-    rng: RngLike,
+    rng: RandomLike,
 ) -> np.ndarray:
-    readings = two_draw_distance_readings(
-        nearest.reshape(shape).T,
-        distance_range=distance_sensor_range,
-        error=distance_sensor_error,
-        dropout_prob=distance_sensor_dropout_prob,
-        outlier_prob=distance_sensor_outlier_prob,
-        rng=as_generator(rng),
-    )
-    return np.ascontiguousarray(readings)
+    """Readings ``(S, N)`` of the true distances ``nearest`` ``(S, N)``, drawn one by one in
+    the reference's order (robot by robot, sensor by sensor, only for what is in range)."""
+    uniform, between, normal = _draws(rng)
+    readings = np.full(nearest.shape, -1.0)
+    for i in range(nearest.shape[1]):
+        for j in range(nearest.shape[0]):
+            distance = float(nearest[j, i])
+            if not distance < distance_sensor_range:
+                continue
+            if uniform() < distance_sensor_dropout_prob:
+                continue
+            if uniform() < distance_sensor_outlier_prob:
+                readings[j, i] = between(0.0, distance_sensor_range)
+            else:
+                noisy = distance + distance_sensor_error * distance * normal()
+                readings[j, i] = min(max(noisy, 0.0), distance_sensor_range)
+    return readings
 
 
 def simulate_distance_sensors_without_robots(
@@ -80,7 +106,7 @@ def simulate_distance_sensors_without_robots(
     distance_sensor_dropout_prob: float,
     distance_sensor_outlier_prob: float,
     *,
-    rng: RngLike = None,
+    rng: RandomLike = None,
 ) -> np.ndarray:
     """Distance readings of every robot's sensors against the obstacles only.
 
@@ -100,8 +126,8 @@ def simulate_distance_sensors_without_robots(
         Standard deviation of a reading as a fraction of the true distance.
     distance_sensor_dropout_prob, distance_sensor_outlier_prob : float
         Probabilities of a lost reading (-1) and of a uniform one over the range.
-    rng : int or numpy.random.Generator, optional
-        Keyword only: the noise's source.
+    rng : int, numpy.random.Generator or numpy.random.RandomState, optional
+        Keyword only: the noise's source; numpy's global state when not given.
 
     Returns
     -------
@@ -114,8 +140,7 @@ def simulate_distance_sensors_without_robots(
     if len(segments):
         nearest = ray_segment_distances(origins, rays, segments).min(axis=1)
     return _readings(
-        nearest,
-        (poses.shape[1], orientation.shape[1]),
+        nearest.reshape(poses.shape[1], orientation.shape[1]).T,
         distance_sensor_range,
         distance_sensor_error,
         distance_sensor_dropout_prob,
@@ -135,7 +160,7 @@ def simulate_distance_sensors(
     distance_sensor_dropout_prob: float,
     distance_sensor_outlier_prob: float,
     *,
-    rng: RngLike = None,
+    rng: RandomLike = None,
 ) -> np.ndarray:
     """Distance readings of every robot's sensors against the obstacles and the other robots.
 
@@ -175,8 +200,7 @@ def simulate_distance_sensors(
     if len(segments):
         nearest = np.minimum(nearest, ray_segment_distances(origins, rays, segments).min(axis=1))
     return _readings(
-        nearest,
-        (poses.shape[1], sensors),
+        nearest.reshape(poses.shape[1], sensors).T,
         distance_sensor_range,
         distance_sensor_error,
         distance_sensor_dropout_prob,
