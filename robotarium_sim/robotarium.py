@@ -58,8 +58,13 @@ class Robotarium:
         physics against robots and obstacles.
     obstacles : numpy.ndarray, shape (M, 2, 2), optional
         Line segments, written as ``sensor_model`` says (v1: ``[[x1, x2], [y1, y2]]`` each).
-        On PyBullet they are walls the robots hit; the distance sensors see them on both
-        backends.
+        The distance sensors see them; robots pass through them, as in the reference, unless
+        ``solid_obstacles``. :attr:`obstacle_contacts` counts the steps each robot spends on
+        one.
+    solid_obstacles : bool
+        Opt-in: on PyBullet the obstacles become walls (boxes 1 cm thick) that robots hit.
+        (V2's own sensor example starts its robot outside its walled area, so the reference
+        behaviour is the default.)
     sensor_model : {"v1", "v2"} or SensorModel
         Which release's readings to reproduce: obstacle layout, distance noise, units and
         quirks (:mod:`robotarium_sim.sensors.models`).
@@ -80,6 +85,7 @@ class Robotarium:
         use_distance_sensors: bool = False,
         obstacles: np.ndarray | None = None,
         sensor_model: str | SensorModel = "v1",
+        solid_obstacles: bool = False,
     ) -> None:
         self.robot = robot_spec(robot)
         poses = _initial_poses(number_of_robots, initial_conditions, seed)
@@ -116,6 +122,7 @@ class Robotarium:
             poses=self.poses,
             use_distance_sensors=use_distance_sensors,
             obstacles=obstacles,
+            solid_obstacles=solid_obstacles,
             rng=noise_generator(seed),
         )
         # v1.0.0's sensor constants, which its scripts read (r.encoder_counts_per_revolution).
@@ -275,7 +282,8 @@ class Robotarium:
 
     @property
     def obstacle_contacts(self) -> np.ndarray:
-        """Control steps in which each robot touched an obstacle so far, int ``(N,)``."""
+        """Control steps in which each robot touched (solid obstacles) or overlapped an
+        obstacle so far, int ``(N,)``."""
         return self._sensors.obstacle_contact_steps
 
     @property

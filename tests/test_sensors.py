@@ -12,7 +12,6 @@ import matplotlib
 import numpy as np
 import pytest
 
-from robotarium_sim.backends.kinematic import KinematicBackend
 from robotarium_sim.backends.pybullet_backend import OBSTACLE_THICKNESS, PyBulletBackend
 from robotarium_sim.robotarium import Robotarium
 from robotarium_sim.sensors import SENSOR_MODELS, SensorModel, sensor_model
@@ -587,6 +586,7 @@ def test_obstacles_block_robots_in_pybullet_and_contacts_are_counted() -> None:
         "pybullet",
         obstacles=np.array([[[0.4, 0.4], [-0.1, 0.1]]]),  # v1 layout: in front of robot 0 only
         use_distance_sensors=True,
+        solid_obstacles=True,
     )
     run(robotarium, np.array([[0.2, 0.2], [0.0, 0.0]]), 90)
     x, heading = robotarium.poses[0], robotarium.poses[2, 0]
@@ -604,12 +604,31 @@ def test_obstacles_block_robots_in_pybullet_and_contacts_are_counted() -> None:
     assert reading > OBSTACLE_THICKNESS / 2
 
 
-def test_kinematic_robots_pass_obstacles_but_sensors_see_them() -> None:
-    robotarium = make(np.zeros((3, 1)), obstacles=np.array([[[0.4, 0.4], [-0.1, 0.1]]]))
-    assert isinstance(robotarium.backend, KinematicBackend)
-    run(robotarium, np.array([[0.2], [0.0]]), 90)
-    assert robotarium.poses[0, 0] > 0.55
-    assert robotarium.obstacle_contacts[0] > 0  # counted while its disc overlapped the wall
+@pytest.mark.parametrize("solid", [False, True])
+def test_robots_pass_obstacles_by_default_as_in_the_reference(
+    backend_name: str, solid: bool
+) -> None:
+    # The reference's obstacles are for the sensors only; V2's sensor example even starts its
+    # robot outside its walls. Kinematic robots pass them always (no contact there).
+    robotarium = make(
+        np.zeros((3, 1)),
+        backend_name,
+        obstacles=np.array([[[0.4, 0.4], [-0.1, 0.1]]]),
+        use_distance_sensors=True,
+        solid_obstacles=solid,
+    )
+    run(robotarium, np.array([[0.2], [0.0]]), 20)
+    seen = robotarium._sensors.distance_sensors.true_distances(
+        robotarium.backend, robotarium.backend.body_motion(), robotarium.poses
+    )[FRONT, 0]
+    assert seen == pytest.approx(0.4 - robotarium.poses[0, 0] - 0.05, abs=2e-3)
+    run(robotarium, np.array([[0.2], [0.0]]), 70)
+    passes = not solid or backend_name == "kinematic"
+    assert (robotarium.poses[0, 0] > 0.55) == passes
+    # Counted while its disc overlapped the segment: from x = 0.345 to 0.455, about 17 steps.
+    if passes:
+        assert 14 <= robotarium.obstacle_contacts[0] <= 19
+    robotarium.close()
 
 
 def test_pybullet_backend_obstacles_seen_by_rays() -> None:

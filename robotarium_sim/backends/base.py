@@ -123,11 +123,13 @@ class Backend(Protocol):
         """
         ...
 
-    def add_obstacles(self, segments: np.ndarray) -> None:
+    def add_obstacles(self, segments: np.ndarray, solid: bool = True) -> None:
         """Add static line-segment obstacles, shape ``(M, 2, 2)``: ``segments[m, k]`` is the
-        ``(x, y)`` of end ``k`` of segment ``m``. Robots hit them; rays see them."""
+        ``(x, y)`` of end ``k`` of segment ``m``. Rays see them; robots hit them if ``solid``
+        and the backend simulates contact."""
         ...
 
     def obstacle_contacts(self) -> np.ndarray:
-        """Return ``(robot, obstacle)`` index pairs in contact now, shape ``(K, 2)``."""
+        """Return ``(robot, obstacle)`` index pairs touching (solid obstacles) or overlapping
+        (the others) now, shape ``(K, 2)``."""
         ...

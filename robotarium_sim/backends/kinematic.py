@@ -208,8 +208,9 @@ class KinematicBackend:
             obstacle = np.where(wall_first, nearest_wall, -1)
         return RayHits(distance=distance, robot=robot.astype(np.int64), obstacle=obstacle)
 
-    def add_obstacles(self, segments: np.ndarray) -> None:
-        """Keep segments ``(M, 2, 2)`` for the rays; robots are not stopped by them."""
+    def add_obstacles(self, segments: np.ndarray, solid: bool = True) -> None:
+        """Keep segments ``(M, 2, 2)`` for the rays; robots are not stopped by them, solid or
+        not (this backend has no contact)."""
         segments = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
         self._segments = np.concatenate((self._segments, segments))
 

@@ -36,6 +36,7 @@ from robotarium_sim.sensors.geometry import (
     ray_circle_distances,
     ray_segment_distances,
     segment_crossings,
+    segment_point_distances,
 )
 
 #: Physics substeps per control step (0.033 s / 2 = 16.5 ms each).
@@ -136,6 +137,7 @@ class PyBulletBackend:
         self.robot: RobotSpec = robot_spec(robot)
         self._obstacle_bodies: list[int] = []
         self._obstacle_index: list[int] = []  # the segment each obstacle body stands for
+        self._solid: list[bool] = []  # whether robots collide with each obstacle body
         self._segments = np.zeros((0, 2, 2))
         self._poses: np.ndarray | None = None  # read from PyBullet once per step, on demand
         poses = check_initial_poses(initial_poses)
@@ -520,10 +522,11 @@ class PyBulletBackend:
         obstacle[rays[beyond]] = -1
         return distance, obstacle
 
-    def add_obstacles(self, segments: np.ndarray) -> None:
+    def add_obstacles(self, segments: np.ndarray, solid: bool = True) -> None:
         """Add each segment ``(M, 2, 2)`` as a static box :data:`OBSTACLE_THICKNESS` thick and
         :data:`OBSTACLE_HEIGHT` tall centred on it (a segment of zero length only for rays,
-        which never see it)."""
+        which never see it). Rays see every box; robot bodies collide with it if ``solid``
+        and pass through it otherwise."""
         self._require_open()
         cid = self._client
         segments = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 2)
@@ -552,28 +555,44 @@ class PyBulletBackend:
                 physicsClientId=cid,
             )
             pybullet.changeDynamics(body, -1, restitution=0.0, physicsClientId=cid)
-            pybullet.setCollisionFilterGroupMask(
-                body, -1, _OBSTACLE, _BODY | _RAY_GROUP, physicsClientId=cid
-            )
+            mask = (_BODY | _RAY_GROUP) if solid else _RAY_GROUP
+            pybullet.setCollisionFilterGroupMask(body, -1, _OBSTACLE, mask, physicsClientId=cid)
             self._obstacle_bodies.append(body)
             self._obstacle_index.append(first + m)
-        for body in self._robots:
-            pybullet.setCollisionFilterGroupMask(
-                body, -1, _BODY, _GROUND | _BODY | _OBSTACLE, physicsClientId=cid
-            )
+            self._solid.append(bool(solid))
+        if solid:
+            for body in self._robots:
+                pybullet.setCollisionFilterGroupMask(
+                    body, -1, _BODY, _GROUND | _BODY | _OBSTACLE, physicsClientId=cid
+                )
 
     def obstacle_contacts(self) -> np.ndarray:
-        """Pairs ``(robot, obstacle)`` ``(K, 2)`` in PyBullet's contact list with a contact
-        distance ``<= 0``, sorted."""
+        """Pairs ``(robot, obstacle)`` ``(K, 2)``, sorted: for solid obstacles those in
+        PyBullet's contact list with a contact distance ``<= 0``; for the others those whose
+        collider disc (from the poses) overlaps the segment."""
         self._require_open()
         cid = self._client
         robot_of = {body: i for i, body in enumerate(self._robots)}
         found = set()
-        for index, body in zip(self._obstacle_index, self._obstacle_bodies, strict=True):
+        passable = []
+        for index, body, solid in zip(
+            self._obstacle_index, self._obstacle_bodies, self._solid, strict=True
+        ):
+            if not solid:
+                passable.append(index)
+                continue
             for point in pybullet.getContactPoints(bodyA=body, physicsClientId=cid):
                 robot = robot_of.get(point[2])
                 if robot is not None and point[8] <= 0.0:
                     found.add((robot, index))
+        if passable:
+            if self._poses is None:
+                self._poses = self._read_poses()
+            heading = np.vstack((np.cos(self._poses[2]), np.sin(self._poses[2])))
+            centres = (self._poses[:2] + self.robot.collider_offset * heading).T
+            gaps = segment_point_distances(centres, self._segments[passable])
+            for robot, k in zip(*np.nonzero(gaps < 0.5 * self.robot.diameter), strict=True):
+                found.add((int(robot), passable[k]))
         return np.array(sorted(found), dtype=np.int64).reshape(-1, 2)
 
     def close(self) -> None:

@@ -43,6 +43,9 @@ class SensorSuite:
         ``initial_distance`` otherwise).
     obstacles : array_like, shape (M, 2, 2), or None
         Line segments in the model's ``obstacle_layout``.
+    solid_obstacles : bool
+        Whether robots collide with the obstacles (where the backend simulates contact);
+        the reference's obstacles are seen by the sensors only.
     rng : numpy.random.Generator
         Source of all the sensors' noise.
     """
@@ -56,6 +59,7 @@ class SensorSuite:
         poses: np.ndarray,
         use_distance_sensors: bool,
         obstacles: np.ndarray | None,
+        solid_obstacles: bool = False,
         rng: np.random.Generator,
     ) -> None:
         if not isinstance(use_distance_sensors, (bool, np.bool_)):
@@ -68,7 +72,7 @@ class SensorSuite:
         self.rng = rng
         self.segments = obstacle_segments(obstacles, model.obstacle_layout)
         if len(self.segments):
-            backend.add_obstacles(self.segments)
+            backend.add_obstacles(self.segments, solid=bool(solid_obstacles))
         self.distance_sensors = DistanceSensors(robot, model, n) if use_distance_sensors else None
         self.distances = np.full((p.NUMBER_OF_DISTANCE_SENSORS, n), model.initial_distance)
         self._endpoints = np.full((2, p.NUMBER_OF_DISTANCE_SENSORS, n), np.nan)
