@@ -13,7 +13,7 @@ import pkgutil
 import runpy
 import sys
 import types
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -90,8 +90,17 @@ def rps_aliases(**robotarium_overrides: Any) -> Iterator[None]:
         sys.modules.update(saved)
 
 
-def run_script(path: str | Path, argv: Sequence[str] = (), **robotarium_overrides: Any) -> None:
+def run_script(
+    path: str | Path,
+    argv: Sequence[str] = (),
+    *,
+    on_start: Callable[[], object] | None = None,
+    **robotarium_overrides: Any,
+) -> None:
     """Execute an ``rps`` script as ``__main__`` with the aliases active.
+
+    ``on_start``, if given, is called once the aliases are active and before the script runs,
+    e.g. :meth:`robotarium_sim.script_recording.ScriptRecorder.install` to record the run.
 
     Raises
     ------
@@ -106,6 +115,8 @@ def run_script(path: str | Path, argv: Sequence[str] = (), **robotarium_override
     sys.path.insert(0, str(script.resolve().parent))
     try:
         with rps_aliases(**robotarium_overrides):
+            if on_start is not None:
+                on_start()
             runpy.run_path(str(script), run_name="__main__")
     finally:
         sys.argv, sys.path[:] = saved_argv, saved_path
