@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+REPO = Path(__file__).resolve().parents[1]
 #: Releases by the commit their tree was unpacked from (``/tmp/ref/<commit>``).
 KNOWN_COMMITS = {"5f4b290": "classic", "8f00bdc": "v1.0.0", "b23069e": "V2.0.0"}
 #: Collision rule ``(offset, diameter)`` when the reference could not report its own.
@@ -241,6 +242,7 @@ class SideResult:
     draws: list[tuple[str, np.ndarray]] = field(default_factory=list)
     replay_mismatches: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    numpy: str = ""
 
     @property
     def steps(self) -> int:
@@ -272,6 +274,7 @@ class Row:
     own_ours: dict[str, int | None]
     seconds: tuple[float, float]
     verdict: str
+    numpy: tuple[str, str] = ("", "")
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-JSON form (NaN becomes None)."""
@@ -363,7 +366,11 @@ def compare(
     offset, diameter = reference.rule or FALLBACK_RULES.get(release, FALLBACK_RULES["V2.0.0"])
     both = reference.started and ours.started
     start = pose_error(reference.trajectory[0], ours.trajectory[0]) if both else (math.nan,) * 2
-    final = pose_error(reference.trajectory[-1], ours.trajectory[-1]) if both else (math.nan,) * 2
+    # Where a run stopped on an error is no end to compare with.
+    finished = both and not (reference.error or ours.error)
+    final = (
+        pose_error(reference.trajectory[-1], ours.trajectory[-1]) if finished else (math.nan,) * 2
+    )
     collisions = (
         collision_count(reference.trajectory, offset, diameter) if reference.started else None,
         collision_count(ours.trajectory, offset, diameter) if ours.started else None,
@@ -387,6 +394,7 @@ def compare(
         own_ours=ours.own,
         seconds=(reference.seconds, ours.seconds),
         verdict=_verdict(reference, ours, collisions),
+        numpy=(reference.numpy, ours.numpy),
     )
 
 
@@ -451,9 +459,17 @@ def script_label(script: Path, reference: Path) -> str:
 
 
 def scratch_copy(script: Path, where: Path) -> Path:
-    """Copy the script's folder into ``where`` (files it writes land there); the copy's path."""
+    """Copy the files beside ``script`` into ``where``; the copy's path.
+
+    Files the script writes land in the copy, not in the reference tree, and files it reads
+    beside itself (images, sibling modules) are there. Subfolders are not copied: a script
+    given from a large folder must not copy all of it.
+    """
     target = where / script.parent.name
-    shutil.copytree(script.parent, target, ignore=shutil.ignore_patterns("__pycache__"))
+    target.mkdir(parents=True)
+    for path in script.parent.iterdir():
+        if path.is_file():
+            shutil.copy2(path, target / path.name)
     return target / script.name
 
 
@@ -513,6 +529,7 @@ def load_side(path: Path, seconds: float = 0.0) -> SideResult:
         draws=draws,
         replay_mismatches=list(meta.get("replay_mismatches", [])),
         seconds=seconds,
+        numpy=str(meta.get("numpy", "")),
     )
 
 
@@ -522,6 +539,7 @@ class Settings:
 
     reference: Path
     reference_python: str
+    ours_python: str
     release: str
     backends: Sequence[str]
     seed: int
@@ -553,15 +571,15 @@ def compare_script(script: Path, settings: Settings, index: int) -> list[Row]:
         env,
         settings.timeout,
     )
-    ours_env = dict(os.environ, MPLBACKEND="Agg")
-    ours_env.pop("PYTHONPATH", None)
+    # Ours from this checkout, installed or not; never the reference's rps.
+    ours_env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=str(REPO))
     rows = []
     for backend in settings.backends:
         ours_dir = base / f"ours_{backend}"
         ours_dir.mkdir()
         reference_file = ref_dir / "result.npz"
         ours = _run_side(
-            [sys.executable, str(Path(__file__).resolve()), "--run-ours"],
+            [settings.ours_python, str(Path(__file__).resolve()), "--run-ours"],
             {
                 "script": str(scratch_copy(script, ours_dir)),
                 "argv": list(settings.argv),
@@ -738,6 +756,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: $ROBOTARIUM_REFERENCE_PYTHON, else this interpreter)",
     )
     parser.add_argument(
+        "--ours-python",
+        default=sys.executable,
+        help="interpreter that runs ours, with robotarium-sim's dependencies (default: this "
+        "one), e.g. one with numpy<2 to compare the classic examples on NumPy 1",
+    )
+    parser.add_argument(
         "--backend",
         nargs="+",
         default=["pybullet"],
@@ -772,12 +796,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not (reference / "rps" / "robotarium.py").is_file():
         print(f"compare_reference: no rps package in {reference}", file=sys.stderr)
         return 2
-    if shutil.which(args.reference_python) is None:
-        print(
-            f"compare_reference: --reference-python not found: {args.reference_python}",
-            file=sys.stderr,
-        )
-        return 2
+    for option, python in (
+        ("--reference-python", args.reference_python),
+        ("--ours-python", args.ours_python),
+    ):
+        if shutil.which(python) is None:
+            print(f"compare_reference: {option} not found: {python}", file=sys.stderr)
+            return 2
     scripts = [Path(s) for s in args.scripts] + (find_examples(args.all) if args.all else [])
     missing = [str(s) for s in scripts if not s.is_file()]
     if missing or not scripts:
@@ -797,6 +822,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = Settings(
             reference=reference,
             reference_python=args.reference_python,
+            ours_python=args.ours_python,
             release=detect_release(reference),
             backends=args.backend,
             seed=args.seed,
@@ -819,6 +845,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
             rows = [row for rows in pool.map(one, enumerate(scripts)) for row in rows]
+    versions = sorted({f"NumPy {row.numpy[0] or '?'} / {row.numpy[1] or '?'}" for row in rows})
+    print(
+        f"reference {reference} ({settings.release}) against ours; seed {args.seed}, "
+        f"at most {args.max_steps} steps; ref / ours on {', '.join(versions)}\n"
+    )
     print(format_table(rows))
     if args.json is not None:
         args.json.write_text(json.dumps([row.to_dict() for row in rows], indent=2))

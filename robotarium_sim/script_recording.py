@@ -52,6 +52,8 @@ class StepLimitReached(BaseException):
 class ScriptRecorder:
     """Records one ``rps`` script run; hand :meth:`install` to ``run_script(on_start=...)``.
 
+    One recorder per run: its results and its place in ``draws`` carry over otherwise.
+
     Parameters
     ----------
     initial_conditions : numpy.ndarray, shape (3, N), optional
