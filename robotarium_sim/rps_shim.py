@@ -20,7 +20,7 @@ import pkgutil
 import runpy
 import sys
 import types
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -204,6 +204,7 @@ def run_script(
     argv: Sequence[str] = (),
     *,
     release: str | None = None,
+    on_start: Callable[[], object] | None = None,
     **robotarium_overrides: Any,
 ) -> str:
     """Execute an ``rps`` script as ``__main__`` with the aliases active.
@@ -217,6 +218,9 @@ def run_script(
     release : {"classic", "v1", "v2"}, optional
         The release whose API the script uses; ``None`` applies
         :func:`~robotarium_sim.script_release.detect_release`.
+    on_start : callable, optional
+        Called once the aliases are active and before the script runs, e.g.
+        :meth:`robotarium_sim.script_recording.ScriptRecorder.install` to record the run.
     **robotarium_overrides
         ``sim_in_real_time`` replaces what the script passes; ``backend``, ``seed`` and
         ``robot`` apply where the script passes none (``robot`` defaults to the release's:
@@ -251,6 +255,8 @@ def run_script(
             legacy_numpy_names(),
             rps_aliases(release, examples_folder(script), **robotarium_overrides),
         ):
+            if on_start is not None:
+                on_start()
             runpy.run_path(str(script), run_name="__main__")
     finally:
         sys.argv, sys.path[:] = saved_argv, saved_path
