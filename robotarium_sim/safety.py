@@ -45,6 +45,9 @@ class SafetyReport:
     worst_robot_boundary_steps, worst_robot_collision_steps : int
         The figures the Robotarium prints: the most steps any single robot spent outside the
         arena, or in collision.
+    robot_violation_seconds : list of float, length N
+        Time each robot spent in violation, s: steps in which it was outside the arena, in a
+        colliding pair or in a touching pair, times the time step.
     """
 
     steps: int = 0
@@ -56,6 +59,7 @@ class SafetyReport:
     worst_robot_boundary_steps: int = 0
     worst_robot_collision_steps: int = 0
     barrier_failure_messages: list[str] = field(default_factory=list)
+    robot_violation_seconds: list[float] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -104,13 +108,22 @@ class SafetyMonitor:
     number_of_robots : int
     arena : tuple of float
         ``(xmin, xmax, ymin, ymax)``.
+    time_step : float
+        Seconds per step (for ``robot_violation_seconds``).
     """
 
-    def __init__(self, number_of_robots: int, arena: tuple[float, float, float, float] = ARENA):
-        self.report = SafetyReport()
+    def __init__(
+        self,
+        number_of_robots: int,
+        arena: tuple[float, float, float, float] = ARENA,
+        time_step: float = TIME_STEP,
+    ):
+        self.report = SafetyReport(robot_violation_seconds=[0.0] * number_of_robots)
         self._arena = arena
+        self._time_step = time_step
         self._outside_steps = np.zeros(number_of_robots, dtype=np.int64)
         self._collision_steps = np.zeros(number_of_robots, dtype=np.int64)
+        self._violation_steps = np.zeros(number_of_robots, dtype=np.int64)
 
     def record_command(self, wheel_limit_exceeded: np.ndarray) -> None:
         """Count an actuator violation if any robot's command was over the limit, shape ``(N,)``."""
@@ -134,13 +147,23 @@ class SafetyMonitor:
         self._outside_steps += outside
         report.boundary_violations += int(outside.sum())
 
+        n = poses.shape[1]
         pairs = colliding_pairs(poses)
+        violating = outside.copy()
         if len(pairs):
             report.collisions += len(pairs)
-            self._collision_steps += np.bincount(pairs.ravel(), minlength=poses.shape[1]) > 0
+            colliding = np.bincount(pairs.ravel(), minlength=n) > 0
+            self._collision_steps += colliding
+            violating |= colliding
+        touching = np.asarray(touching_pairs, dtype=np.int64).reshape(-1)
+        if touching.size:
+            violating |= np.bincount(touching, minlength=n) > 0
         report.body_contacts += len(touching_pairs)
         report.worst_robot_boundary_steps = int(self._outside_steps.max(initial=0))
         report.worst_robot_collision_steps = int(self._collision_steps.max(initial=0))
+        if np.any(violating):
+            self._violation_steps += violating
+            report.robot_violation_seconds = (self._violation_steps * self._time_step).tolist()
 
     def record_barrier_failure(self, message: str) -> None:
         """Count a certificate that braked; keep its first few messages."""

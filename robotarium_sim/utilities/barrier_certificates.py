@@ -28,6 +28,7 @@ and inputs are never modified (the reference scales ``dxi`` in place).
 
 from __future__ import annotations
 
+from robotarium_sim.barriers.body_safe_certificate import BodySafeUnicycleCertificate
 from robotarium_sim.barriers.certificate import (
     ProjectedUnicycleBarrierCertificate,
     SingleIntegratorBarrierCertificate,
@@ -35,10 +36,21 @@ from robotarium_sim.barriers.certificate import (
     checked_gain,
 )
 from robotarium_sim.barriers.failures import BarrierFailureWarning
-from robotarium_sim.constants import ARENA, BASE_LENGTH, MAX_WHEEL_SPEED, WHEEL_RADIUS
+from robotarium_sim.constants import (
+    ARENA,
+    BASE_LENGTH,
+    COLLISION_CHECK_OFFSET,
+    COLLISION_DIAMETER,
+    MAX_ANGULAR_VELOCITY,
+    MAX_WHEEL_SPEED,
+    ROBOT_RADIUS,
+    TIME_STEP,
+    WHEEL_RADIUS,
+)
 
 __all__ = [
     "BarrierFailureWarning",
+    "create_body_safe_unicycle_certificate",
     "create_si_barrier_certificate",
     "create_si_barrier_certificate_with_boundary",
     "create_single_integrator_barrier_certificate",
@@ -233,4 +245,86 @@ def create_uni_barrier_certificate_with_boundary(
         wheel_velocity_limit=wheel_velocity_limit,
         disturbance=disturbance,
         name="create_uni_barrier_certificate_with_boundary",
+    )
+
+
+def create_body_safe_unicycle_certificate(
+    *,
+    barrier_gain: float = 5.0,
+    recovery_speed: float = 0.05,
+    safety_margin: float = 0.005,
+    boundary_points: object | None = DEFAULT_BOUNDARY,
+    boundary_margin: float | None = None,
+    body_radius: float = ROBOT_RADIUS,
+    collision_offset: float = COLLISION_CHECK_OFFSET,
+    collision_diameter: float = COLLISION_DIAMETER,
+    wheel_radius: float = WHEEL_RADIUS,
+    base_length: float = BASE_LENGTH,
+    wheel_velocity_limit: float = MAX_WHEEL_SPEED,
+    angular_velocity_limit: float = MAX_ANGULAR_VELOCITY,
+    liveness: bool = True,
+    time_step: float = TIME_STEP,
+    relax_infeasible: bool = True,
+    relaxation_weight: float = 1e3,
+) -> BodySafeUnicycleCertificate:
+    """Body-safe, wheel-aware unicycle certificate ``f(dxu (2, N), poses (3, N)) -> (2, N)``.
+
+    Not in the reference (this project's own). Changes the commands ``[v; w]`` as little as
+    possible (in wheel rim speeds) so that the testbed's collision rule never fires, bodies
+    never overlap, every robot's body stays inside ``boundary_points``, and no wheel exceeds
+    ``wheel_velocity_limit`` nor the turn rate ``angular_velocity_limit``: the limits are
+    constraints of the QP, so the answer needs no scaling afterwards (and must not get any).
+    It certifies one disc per robot, the smallest holding its body and its collision disc
+    (radius 0.07375 m, 0.01875 m ahead at the defaults), kept ``2 radius + safety_margin``
+    apart with a linear class-K function, so a start or a push inside that distance is driven
+    out at ``recovery_speed`` (within 2 s). With ``liveness`` a robot that stays blocked by
+    others for 1 s detours 60 degrees to its right for 1.5 s (symmetric deadlocks break).
+    Derivation: :mod:`robotarium_sim.barriers.body_safe`; infeasible instants:
+    :mod:`robotarium_sim.barriers.body_safe_certificate`.
+
+    Parameters
+    ----------
+    barrier_gain : float
+        ``gamma``, 1/s: an approach may close the gap ``h`` at most at ``gamma h``.
+    recovery_speed : float
+        m/s at which a violated pair or wall is driven back (the class-K floor).
+    safety_margin : float
+        m added to the covering discs' distance (sampled data, tracking).
+    boundary_points : array_like, shape (4,), or None
+        ``[xmin, xmax, ymin, ymax]`` (default the arena); ``None``: no walls.
+    boundary_margin : float, optional
+        How far inside the boundary the covering centres stay, m (default the covering
+        radius: the body stays inside).
+    body_radius, collision_offset, collision_diameter : float
+        The robot's body disc and the testbed's collision rule (points ``collision_offset``
+        ahead closer than ``collision_diameter``), m.
+    wheel_radius, base_length, wheel_velocity_limit, angular_velocity_limit : float
+        Drive geometry (m) and limits (rad/s); the turn limit defaults to the testbed's cut.
+    liveness : bool
+        The deadlock rule (:mod:`robotarium_sim.barriers.liveness`).
+    time_step : float
+        Seconds between calls (the liveness rule's clock).
+    relax_infeasible : bool
+        When the QP is infeasible (only possible with violated rows), relax those rows
+        instead of braking.
+    relaxation_weight : float
+        Weight of the squared slacks of a relaxed QP.
+    """
+    return BodySafeUnicycleCertificate(
+        barrier_gain=barrier_gain,
+        recovery_speed=recovery_speed,
+        safety_margin=safety_margin,
+        body_radius=body_radius,
+        collision_offset=collision_offset,
+        collision_diameter=collision_diameter,
+        boundary_points=boundary_points,
+        boundary_margin=boundary_margin,
+        wheel_radius=wheel_radius,
+        base_length=base_length,
+        wheel_velocity_limit=wheel_velocity_limit,
+        angular_velocity_limit=angular_velocity_limit,
+        liveness=liveness,
+        time_step=time_step,
+        relax_infeasible=relax_infeasible,
+        relaxation_weight=relaxation_weight,
     )

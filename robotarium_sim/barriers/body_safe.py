@@ -1,0 +1,406 @@
+"""A body-safe unicycle barrier QP in wheel space: one covering disc per robot, linear class-K.
+
+What it keeps
+    (a) the testbed's collision rule never fires: the points ``a = 0.025`` m ahead of two robots
+    stay at least ``D = 0.135`` m apart; (b) bodies (discs of radius ``b = 0.055`` m at the
+    centres) never overlap; (c) every robot's centre stays in the arena; (d) no wheel exceeds
+    ``W = 12.5`` rad/s and no turn rate the testbed's cut of 3.64 rad/s, so the commands are
+    executed as certified (no scaling after the certificate).
+
+h: the covering disc
+    Both (a) and (b) are "two discs do not overlap" conditions on discs fixed to the robot: the
+    collision disc (centre ``c + a e``, radius ``D / 2``) and the body disc (centre ``c``,
+    radius ``b``), with ``e = (cos theta, sin theta)``. Their centres lie on the heading axis,
+    so the smallest disc holding both spans their extreme points along it: from
+    ``min(-b, a - D/2)`` to ``max(b, a + D/2)``, which here is the disc of radius
+    ``rho = 0.07375`` m centred ``s = 0.01875`` m ahead of the centre
+    (:func:`covering_disc`). Two robots whose covering discs do not overlap satisfy (a) and (b)
+    at once. With ``q_i = c_i + s e_i`` and ``R = 2 rho + margin`` (``margin`` 5 mm by default,
+    for the sampled-data error below and the physics' tracking error), each pair has
+
+        ``h_ij = ||q_i - q_j|| - R``     (metres, not squared),
+
+    and each robot and wall, e.g. the top one, ``h = ymax - w - q_y`` with ``w = rho`` (the
+    covering disc stays inside the boundary, so the centre is ``b`` or more inside it).
+
+Why its constraint is enough for a unicycle
+    ``q`` is a point ahead of the axle, so it is fully actuated: with ``z = (z_l, z_r)`` the
+    wheel rim speeds (m/s; wheel speed times wheel radius), ``v = (z_l + z_r) / 2`` and
+    ``omega = (z_r - z_l) / L`` (``L`` the wheel base),
+
+        ``q' = v e + s omega e_perp = B(theta) z``,   ``B = R(theta) diag(1, s) [[1/2, 1/2],
+        [-1/L, 1/L]]``,
+
+    and ``B`` is invertible for ``s != 0``. So ``h`` has relative degree one: its derivative
+    ``h' = d^T (B_i z_i - B_j z_j)`` (``d`` the unit vector from ``q_j`` to ``q_i``) depends on
+    the inputs through a coefficient that never vanishes while ``q_i != q_j`` (the centre
+    itself, ``s = 0``, has ``c' = v e``, blind to ``omega``: robots side by side could not be
+    certified, which is why the certified point is not the centre). The certificate imposes
+
+        ``h' >= -alpha(h)``,   ``alpha(h) = max(gamma h, -kappa)``,
+
+    which keeps ``h >= 0`` forward invariant (Nagumo; ``alpha(0) = 0``) and, where ``h < 0``,
+    demands ``h' >= min(gamma |h|, kappa)``: the pair separates at the recovery speed
+    ``kappa`` (0.05 m/s), then exponentially at rate ``gamma`` (5 /s), and crosses back into
+    the safe set in ``|h_0| / kappa + ln(kappa / (gamma margin)) / gamma`` at most, about
+    0.6 s from 2.5 cm inside (the deepest a default 200-robot start reaches), against 2 s
+    required. A linear class-K function does not vanish near ``h = 0`` as the reference's
+    cubic ``gamma h^3`` does (that one lets a violated pair separate at millimetres per second
+    and slows every approach far from contact). In the safe set ``z = 0`` satisfies every pair
+    and wall row (``alpha(h) >= 0``), so the QP is feasible there.
+
+Sampled data
+    The inputs are held for one step ``T = 0.033`` s. Over a step ``q`` leaves the tangent line
+    by at most ``T^2 / 2 |q''|``, ``|q''| <= |v omega| + s omega^2 <= 1.0`` m/s^2 at the
+    limits: about 0.55 mm per robot, 1.1 mm per pair, against the 5 mm margin. The linear
+    term itself is exact to first order, and ``gamma T = 0.17 < 1`` keeps the discrete
+    decrease of ``h`` monotone (no overshoot through ``h = 0``).
+
+Wheel limits
+    The decision vector is ``u = [z_l0, z_r0, z_l1, z_r1, ...]`` with the box ``|z| <= r_w W``
+    (0.2 m/s: 12.5 rad/s), and two rows per robot ``+-(z_r - z_l) <= L omega_max`` for the turn
+    rate the testbed cuts at. They are constraints of the QP, so the answer is executed
+    exactly as certified; scaling it afterwards (as the SI pipeline must) would change ``h'``
+    and void the guarantee. At the limits ``u = 0`` is still inside the box, so the limits
+    never make the safe-set QP infeasible; what they bound is how fast a violated pair can
+    separate: a robot can move ``q`` at least 0.067 m/s in any direction (the rhombus of
+    ``q'`` over the box has half-axes 0.2 m/s ahead and ``2 s r_w W / L`` = 0.071 m/s
+    sideways), so ``kappa = 0.05`` is reachable by each robot of an isolated pair. In a jam
+    (one robot between several that are too close) the recovery rows can conflict; then
+    :class:`~robotarium_sim.barriers.body_safe_certificate.BodySafeUnicycleCertificate`
+    relaxes only the violated rows (see there).
+
+Objective
+    ``||u - u_nom||^2``: the change of the wheel rim speeds (``2 dv^2 + L^2 / 2 domega^2``),
+    ``P = 2I`` diagonal (the solver's closed forms and polishing use that). The nominal
+    ``[v; omega]`` is first scaled down as a whole to the wheel and turn limits (its curvature
+    kept), so a nominal input that breaks no constraint is returned unchanged.
+
+Pruning
+    Over the box each robot's ``|d^T B z| <= Z max(1, 2 s / L)`` (``Z = r_w W``), so a pair
+    with ``alpha(h) >= 2 Z max(1, 2 s / L)`` holds for every input: only pairs with
+    ``||q_i - q_j|| < R + 2 Z max(1, 2s/L) / gamma`` (0.2325 m at the defaults) are candidates
+    (KD-tree), and the exact ``||.||_1`` test drops more; walls alike. Both use the box
+    inflated by ``BOX_MARGIN``.
+
+Row keys
+    pair ``(i, j)``: ``i N + j``; wall ``k`` (0..3: +y, -y, +x, -x) of robot ``i``:
+    ``N^2 + 4 i + k``; turn-rate row ``k`` (0: +, 1: -) of robot ``i``: ``N^2 + 4 N + 2 i + k``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import qpsolvers
+import scipy.sparse as sp
+
+from robotarium_sim.barriers.qp import BOX_MARGIN, candidate_pairs, inequality_matrix
+
+__all__ = [
+    "BodySafeQP",
+    "build_body_safe_qp",
+    "class_k",
+    "covering_disc",
+    "rim_matrix",
+]
+
+
+def covering_disc(
+    body_radius: float, collision_offset: float, collision_diameter: float
+) -> tuple[float, float]:
+    """The smallest disc holding the body disc and the collision disc of one robot.
+
+    Parameters
+    ----------
+    body_radius : float
+        Radius of the body disc centred on the robot's centre, m.
+    collision_offset : float
+        Distance of the collision check point ahead of the centre, m.
+    collision_diameter : float
+        The testbed's collision distance between check points, m (the collision disc has half
+        of it as radius).
+
+    Returns
+    -------
+    (offset, radius) : tuple of float
+        Centre of the covering disc, m ahead of the robot's centre, and its radius, m.
+    """
+    half = 0.5 * collision_diameter
+    low = min(-body_radius, collision_offset - half)
+    high = max(body_radius, collision_offset + half)
+    return 0.5 * (low + high), 0.5 * (high - low)
+
+
+def rim_matrix(base_length: float) -> np.ndarray:
+    """``(2, 2)`` matrix with ``[v; omega] = M [z_l; z_r]`` for wheel rim speeds ``z`` (m/s)."""
+    return np.array([[0.5, 0.5], [-1.0 / base_length, 1.0 / base_length]])
+
+
+def class_k(h: np.ndarray, gain: float, recovery_speed: float) -> np.ndarray:
+    """``alpha(h) = max(gain h, -recovery_speed)`` (m/s), elementwise."""
+    return np.maximum(gain * h, -recovery_speed)
+
+
+@dataclass(frozen=True, eq=False)
+class BodySafeQP:
+    """A built body-safe QP and what the certificate needs to read its answer.
+
+    Attributes
+    ----------
+    problem : qpsolvers.Problem
+        Over ``u`` (``2N`` rim speeds, m/s), see the module docstring.
+    keys : numpy.ndarray of int64, shape (K,)
+        Identity of each row of ``G`` (module docstring).
+    pairs : numpy.ndarray of int, shape (P, 2)
+        Robots of the pair rows, which come first in ``G``.
+    pair_h : numpy.ndarray, shape (P,)
+        ``h`` of each pair row, m (negative: violated).
+    wall_robots : numpy.ndarray of int, shape (Q,)
+        Robot of each wall row (after the pair rows).
+    wall_h : numpy.ndarray, shape (Q,)
+        ``h`` of each wall row, m.
+    u_nominal : numpy.ndarray, shape (2N,)
+        The nominal rim speeds after scaling to the limits.
+    """
+
+    problem: qpsolvers.Problem
+    keys: np.ndarray
+    pairs: np.ndarray
+    pair_h: np.ndarray
+    wall_robots: np.ndarray
+    wall_h: np.ndarray
+    u_nominal: np.ndarray
+
+    @property
+    def violated_rows(self) -> np.ndarray:
+        """Indices of the pair and wall rows with ``h < 0``."""
+        h = np.concatenate((self.pair_h, self.wall_h))
+        return np.flatnonzero(h < 0.0)
+
+
+def scale_to_limits(
+    dxu: np.ndarray, base_length: float, rim_limit: float, angular_limit: float
+) -> np.ndarray:
+    """Shrink each column ``[v; omega]`` of ``dxu`` ``(2, N)`` as a whole into the limits.
+
+    Neither rim speed ``v -+ L omega / 2`` over ``rim_limit`` and ``|omega|`` not over
+    ``angular_limit``, each a hair inside so that rounding cannot cross them (a new array).
+    """
+    tiny = np.finfo(float).tiny
+    peak = np.abs(dxu[0]) + 0.5 * base_length * np.abs(dxu[1])
+    factor = np.minimum(
+        rim_limit * (1.0 - 1e-9) / np.maximum(peak, tiny),
+        angular_limit * (1.0 - 1e-9) / np.maximum(np.abs(dxu[1]), tiny),
+    )
+    return dxu * np.minimum(1.0, factor)
+
+
+def pair_cutoff(
+    gain: float, radius: float, offset: float, base_length: float, rim_limit: float
+) -> float:
+    """Distance between covering centres beyond which a pair row cannot bind (module docstring)."""
+    reach = 2.0 * rim_limit * (1.0 + BOX_MARGIN) * max(1.0, 2.0 * abs(offset) / base_length)
+    return radius + reach / gain
+
+
+def build_body_safe_qp(
+    dxu_nominal: np.ndarray,
+    poses: np.ndarray,
+    *,
+    gain: float,
+    recovery_speed: float,
+    radius: float,
+    offset: float,
+    boundary: np.ndarray | None,
+    wall_margin: float,
+    base_length: float,
+    rim_limit: float,
+    angular_limit: float,
+    turn_row_slack: float = 0.0,
+    prune: bool = True,
+    cutoff: float | None = None,
+) -> BodySafeQP:
+    """Build the body-safe QP (module docstring).
+
+    Parameters
+    ----------
+    dxu_nominal : numpy.ndarray, shape (2, N)
+        Nominal ``[v; omega]``; scaled into the limits here (:func:`scale_to_limits`).
+    poses : numpy.ndarray, shape (3, N)
+    gain, recovery_speed : float
+        ``gamma`` (1/s) and ``kappa`` (m/s) of :func:`class_k`.
+    radius : float
+        ``R``, the certified distance between covering centres, m.
+    offset : float
+        ``s``, the covering centre's distance ahead of the robot's centre, m (non-zero).
+    boundary : numpy.ndarray, shape (4,), optional
+        ``[xmin, xmax, ymin, ymax]``; no wall rows when ``None``.
+    wall_margin : float
+        How far inside the boundary the covering centres stay, m.
+    base_length, rim_limit, angular_limit : float
+        ``L`` (m), the rim-speed bound ``Z = r_w W`` (m/s) and the turn-rate bound (rad/s).
+    turn_row_slack : float
+        Subtracted from the turn-rate rows' right side (the solver's tolerance), so that an
+        accepted answer is within the turn limit itself.
+    prune : bool
+        Drop pair and wall rows that cannot bind over the box (default).
+    cutoff : float, optional
+        Precomputed :func:`pair_cutoff`.
+
+    Returns
+    -------
+    BodySafeQP
+    """
+    n = poses.shape[1]
+    M = rim_matrix(base_length)
+    nominal = scale_to_limits(dxu_nominal, base_length, rim_limit, angular_limit)
+    u_nominal = np.linalg.solve(M, nominal).reshape(2 * n, order="F")
+    z_test = rim_limit * (1.0 + BOX_MARGIN)
+
+    c, s = np.cos(poses[2]), np.sin(poses[2])
+    points = poses[:2] + offset * np.vstack((c, s))
+    # B[k] = R(theta_k) diag(1, s) M, shape (N, 2, 2): covering-centre velocity per rim speed.
+    half, lateral = 0.5, offset / base_length
+    B = np.empty((n, 2, 2))
+    B[:, 0, 0] = half * c + lateral * s
+    B[:, 0, 1] = half * c - lateral * s
+    B[:, 1, 0] = half * s - lateral * c
+    B[:, 1, 1] = half * s + lateral * c
+
+    if prune:
+        if cutoff is None:
+            cutoff = pair_cutoff(gain, radius, offset, base_length, rim_limit)
+        pairs = candidate_pairs(points, cutoff)
+    else:
+        pairs = np.column_stack(np.triu_indices(n, 1)).astype(np.intp)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = (points[:, i] - points[:, j]).T  # (P, 2)
+    distance = np.hypot(d[:, 0], d[:, 1])
+    # Coincident points have no direction; any unit vector is a valid (sub)gradient.
+    unit = np.where(distance[:, None] > 0.0, d / np.maximum(distance, 1e-300)[:, None], [1.0, 0.0])
+    h_pair = distance - radius
+    a_i = np.einsum("ka,kab->kb", unit, B[i])
+    a_j = np.einsum("ka,kab->kb", unit, B[j])
+    rhs_pair = class_k(h_pair, gain, recovery_speed)
+    if prune:
+        reach = z_test * (np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1))
+        keep = rhs_pair < reach
+        pairs, i, j = pairs[keep], i[keep], j[keep]
+        a_i, a_j, h_pair, rhs_pair = a_i[keep], a_j[keep], h_pair[keep], rhs_pair[keep]
+    k = i.size
+    # h' = a_i u_i - a_j u_j >= -alpha(h)  <=>  -a_i u_i + a_j u_j <= alpha(h).
+    rows = [np.repeat(np.arange(k), 4)]
+    cols = [np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel()]
+    vals = [np.column_stack((-a_i, a_j)).ravel()]
+    rhs = [rhs_pair]
+    keys = [i.astype(np.int64) * n + j.astype(np.int64)]
+    count = k
+
+    wall_robots = np.empty(0, dtype=np.intp)
+    h_wall = np.empty(0)
+    if boundary is not None and n:
+        xmin, xmax, ymin, ymax = boundary
+        # Walls +y, -y, +x, -x: the row is (sign * B[:, axis]) u <= alpha(h).
+        coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
+        h_wall = np.concatenate(
+            (
+                ymax - wall_margin - points[1],
+                points[1] - ymin - wall_margin,
+                xmax - wall_margin - points[0],
+                points[0] - xmin - wall_margin,
+            )
+        )
+        wall_robots = np.tile(np.arange(n), 4)
+        wall_index = np.repeat(np.arange(4), n)
+        rhs_wall = class_k(h_wall, gain, recovery_speed)
+        if prune:
+            keep_wall = rhs_wall < z_test * np.abs(coefficients).sum(axis=1)
+            coefficients, wall_robots, wall_index = (
+                coefficients[keep_wall],
+                wall_robots[keep_wall],
+                wall_index[keep_wall],
+            )
+            h_wall, rhs_wall = h_wall[keep_wall], rhs_wall[keep_wall]
+        rows.append(np.repeat(count + np.arange(rhs_wall.size), 2))
+        cols.append(np.column_stack((2 * wall_robots, 2 * wall_robots + 1)).ravel())
+        vals.append(coefficients.ravel())
+        rhs.append(rhs_wall)
+        keys.append(np.int64(n) * n + 4 * wall_robots.astype(np.int64) + wall_index)
+        count += rhs_wall.size
+
+    turn_limit = base_length * angular_limit
+    if turn_limit < 2.0 * rim_limit and n:
+        # +-(z_r - z_l) <= L omega_max; the box alone allows 2 Z.
+        robots = np.arange(n)
+        rows.append(np.repeat(count + np.arange(2 * n), 2))
+        cols.append(np.tile(np.column_stack((2 * robots, 2 * robots + 1)), (2, 1)).ravel())
+        vals.append(np.concatenate((np.tile([-1.0, 1.0], n), np.tile([1.0, -1.0], n))))
+        rhs.append(np.full(2 * n, turn_limit - turn_row_slack))
+        keys.append(
+            np.int64(n) * n
+            + 4 * n
+            + np.concatenate((2 * robots, 2 * robots + 1)).astype(np.int64)
+        )
+
+    n_var = 2 * n
+    h = np.concatenate(rhs)
+    if h.size:
+        G = inequality_matrix(
+            np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), (h.size, n_var)
+        )
+        h_vec: np.ndarray | None = h
+    else:
+        G, h_vec = None, None
+    P = sp.identity(n_var, format="csc", dtype=np.float64) * 2.0
+    # A hair inside the limit, so rounding in the testbed's own conversion cannot exceed it.
+    bound = np.full(n_var, rim_limit * (1.0 - 1e-9))
+    problem = qpsolvers.Problem(P, -2.0 * u_nominal, G, h_vec, lb=-bound, ub=bound)
+    return BodySafeQP(
+        problem=problem,
+        keys=np.concatenate(keys) if keys else np.empty(0, dtype=np.int64),
+        pairs=pairs,
+        pair_h=h_pair,
+        wall_robots=wall_robots,
+        wall_h=h_wall,
+        u_nominal=u_nominal,
+    )
+
+
+def relaxed_problem(built: BodySafeQP, rows: np.ndarray, weight: float) -> qpsolvers.Problem:
+    """``built``'s QP with a slack on each of ``rows`` (the violated pair and wall rows).
+
+    Row ``k`` of ``rows`` becomes ``G_k u - sigma_k <= h_k`` with ``0 <= sigma_k <= 1`` m/s and
+    ``weight sigma_k^2`` in the objective. ``u = 0`` with ``sigma_k = max(0, -h_k)`` satisfies
+    every row (the others have ``h >= 0`` or are the turn rows), so this QP is always feasible:
+    safe pairs stay certified, violated ones separate as fast as the jam allows.
+    """
+    problem = built.problem
+    if problem.G is None or problem.h is None:
+        raise ValueError("built has no rows to relax")
+    m, n = problem.G.shape
+    extra = rows.size
+    slack = sp.csc_matrix(
+        (-np.ones(extra), (rows, np.arange(extra))), shape=(m, extra), dtype=np.float64
+    )
+    G = sp.hstack((problem.G, slack), format="csc")
+    P = sp.diags(np.concatenate((np.full(n, 2.0), np.full(extra, 2.0 * weight))), format="csc")
+    q = np.concatenate((problem.q, np.zeros(extra)))
+    lb = np.concatenate((problem.lb, np.zeros(extra)))
+    ub = np.concatenate((problem.ub, np.ones(extra)))
+    return qpsolvers.Problem(P, q, G, problem.h, lb=lb, ub=ub)
+
+
+def recovery_time_bound(
+    depth: float, gain: float, recovery_speed: float, margin: float
+) -> float:
+    """Seconds an isolated pair ``depth`` m inside its certified distance needs to be outside
+    the true (uninflated) one: ``h' = min(gain |h|, kappa)`` from ``h = -depth`` to
+    ``h = -margin`` (module docstring)."""
+    if depth <= margin:
+        return 0.0
+    knee = max(recovery_speed / gain, margin)  # below it the rate is gain |h|
+    linear = max(depth - knee, 0.0) / recovery_speed
+    return linear + math.log(min(depth, knee) / margin) / gain

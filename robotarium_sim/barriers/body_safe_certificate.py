@@ -1,0 +1,275 @@
+"""The body-safe unicycle certificate: validate, shape (liveness), build, solve, relax or brake.
+
+``certificate(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)``; the QP and why it is enough are
+in :mod:`robotarium_sim.barriers.body_safe`, the deadlock rule in
+:mod:`robotarium_sim.barriers.liveness`.
+
+When the QP is infeasible
+    In the safe set it never is (``u = 0`` is feasible). From an unsafe start or after a push
+    the recovery rows of the violated pairs and walls can conflict (a robot wedged between
+    several that are too close). Then, with ``relax_infeasible`` (default), the QP is solved
+    again with a slack on each violated row only (weight ``relaxation_weight``): every safe
+    pair and wall stays certified and the violated ones separate as fast as the jam allows.
+    Such a call is counted in ``relaxations`` and warned once per certificate
+    (:class:`RelaxedCertificateWarning`). When that fails too, or without
+    ``relax_infeasible``, the certificate brakes: zero velocity for every robot, counted in
+    ``failures`` every time, reported to the testbed and warned once per certificate
+    (:class:`~robotarium_sim.barriers.failures.BarrierFailureWarning`).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from robotarium_sim.barriers.arrays import checked_array
+from robotarium_sim.barriers.body_safe import (
+    BodySafeQP,
+    build_body_safe_qp,
+    covering_disc,
+    pair_cutoff,
+    relaxed_problem,
+    rim_matrix,
+)
+from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
+from robotarium_sim.barriers.liveness import DeadlockBreaker
+from robotarium_sim.barriers.solver import QPResult
+
+#: Rows of the answer with less slack than this (m/s) count as active for the liveness rule.
+ACTIVE_SLACK = 1e-5
+
+
+class RelaxedCertificateWarning(RuntimeWarning):
+    """The body-safe certificate relaxed the recovery rows of violated pairs or walls.
+
+    Raised at most once per certificate; every event is counted in ``relaxations``.
+    """
+
+
+class BodySafeUnicycleCertificate(BarrierCertificate):
+    """``f(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)`` keeping bodies apart, wheel-aware.
+
+    Parameters
+    ----------
+    barrier_gain : float
+        ``gamma`` of the linear class-K function, 1/s.
+    recovery_speed : float
+        ``kappa``: the class-K function's floor in violation, m/s.
+    safety_margin : float
+        Added to the covering discs' distance, m.
+    body_radius, collision_offset, collision_diameter : float
+        The body disc and the testbed's collision rule, m (define the covering disc).
+    boundary_points : array_like, shape (4,), optional
+        ``[xmin, xmax, ymin, ymax]``; ``None``: no walls.
+    boundary_margin : float, optional
+        How far inside the boundary the covering centres stay, m; ``None``: the covering
+        radius (the covering disc stays inside).
+    wheel_radius, base_length, wheel_velocity_limit, angular_velocity_limit : float
+        Drive geometry (m), wheel limit (rad/s) and the turn rate the testbed cuts at (rad/s).
+    liveness : bool
+        Apply the deadlock rule of :mod:`robotarium_sim.barriers.liveness`.
+    time_step : float
+        Seconds between calls (for the liveness rule's clocks).
+    relax_infeasible : bool
+        Relax violated rows instead of braking when the QP is infeasible (module docstring).
+    relaxation_weight : float
+        Weight of the squared slacks of a relaxed QP.
+    name : str
+        The function that created it (for messages).
+
+    Attributes
+    ----------
+    covering_offset, covering_radius : float
+        The covering disc: its centre ahead of the robot's centre and its radius, m.
+    safety_radius : float
+        The certified distance between covering centres, ``2 covering_radius + margin``.
+    relaxations : int
+        Calls answered by the relaxed QP.
+    violation_steps : numpy.ndarray of int, shape (N,)
+        Calls in which each robot had a violated pair or wall row (its covering disc
+        inside another's certified distance, or outside the boundary margin).
+    breaker : DeadlockBreaker or None
+        The liveness rule's state (``None`` without ``liveness``).
+    last_pair_active : numpy.ndarray of bool, shape (N,)
+        Robots with an active pair row in the latest answer.
+    """
+
+    def __init__(
+        self,
+        *,
+        barrier_gain: float,
+        recovery_speed: float,
+        safety_margin: float,
+        body_radius: float,
+        collision_offset: float,
+        collision_diameter: float,
+        boundary_points: object | None,
+        boundary_margin: float | None,
+        wheel_radius: float,
+        base_length: float,
+        wheel_velocity_limit: float,
+        angular_velocity_limit: float,
+        liveness: bool,
+        time_step: float,
+        relax_infeasible: bool,
+        relaxation_weight: float,
+        name: str = "create_body_safe_unicycle_certificate",
+    ) -> None:
+        super().__init__(name)
+        self.barrier_gain = checked_gain("barrier_gain", barrier_gain)
+        self.recovery_speed = checked_gain("recovery_speed", recovery_speed)
+        self.safety_margin = _non_negative("safety_margin", safety_margin)
+        self.body_radius = checked_gain("body_radius", body_radius)
+        self.collision_offset = _non_negative("collision_offset", collision_offset)
+        self.collision_diameter = checked_gain("collision_diameter", collision_diameter)
+        offset, radius = covering_disc(
+            self.body_radius, self.collision_offset, self.collision_diameter
+        )
+        if offset <= 0.0:
+            raise ValueError(
+                "collision_offset, collision_diameter, body_radius: the covering disc's centre "
+                f"must lie ahead of the robot's centre (got {offset:g} m); the centre itself "
+                "is not fully actuated"
+            )
+        self.covering_offset, self.covering_radius = offset, radius
+        self.safety_radius = 2.0 * radius + self.safety_margin
+        self.boundary = None if boundary_points is None else checked_boundary(boundary_points)
+        self.boundary_margin = (
+            radius if boundary_margin is None else _non_negative("boundary_margin", boundary_margin)
+        )
+        if self.boundary is not None and (
+            self.boundary[1] - self.boundary[0] <= 2.0 * self.boundary_margin
+            or self.boundary[3] - self.boundary[2] <= 2.0 * self.boundary_margin
+        ):
+            raise ValueError(
+                f"boundary_points {self.boundary.tolist()} leave no room inside the boundary "
+                f"margin {self.boundary_margin:g} m"
+            )
+        self.wheel_radius = checked_gain("wheel_radius", wheel_radius)
+        self.base_length = checked_gain("base_length", base_length)
+        self.wheel_velocity_limit = checked_gain("wheel_velocity_limit", wheel_velocity_limit)
+        self.angular_velocity_limit = checked_gain("angular_velocity_limit", angular_velocity_limit)
+        self.rim_limit = self.wheel_radius * self.wheel_velocity_limit
+        self.relax_infeasible = bool(relax_infeasible)
+        self.relaxation_weight = checked_gain("relaxation_weight", relaxation_weight)
+        self.breaker = DeadlockBreaker(time_step=time_step) if liveness else None
+        self.pair_cutoff = pair_cutoff(
+            self.barrier_gain, self.safety_radius, offset, self.base_length, self.rim_limit
+        )
+        self.relaxations = 0
+        self.violation_steps = np.zeros(0, dtype=np.int64)
+        self.last_pair_active = np.zeros(0, dtype=bool)
+        self.last_built: BodySafeQP | None = None
+        self._relax_warned = False
+        self._rim = rim_matrix(self.base_length)
+
+    def reset(self) -> None:
+        """Forget the previous answer and the liveness rule's state."""
+        super().reset()
+        if self.breaker is not None:
+            self.breaker.reset()
+
+    def __call__(self, dxu: np.ndarray, poses: np.ndarray) -> np.ndarray:
+        dxu = checked_array("dxu", dxu, 2)
+        poses = checked_array("poses", poses, 3, dxu.shape[1])
+        self._start()
+        n = poses.shape[1]
+        if self.violation_steps.size != n:
+            self.violation_steps = np.zeros(n, dtype=np.int64)
+        if n == 0:
+            return np.zeros((2, 0))
+        nominal = dxu if self.breaker is None else self.breaker.shape(dxu, poses)
+        built = build_body_safe_qp(
+            nominal,
+            poses,
+            gain=self.barrier_gain,
+            recovery_speed=self.recovery_speed,
+            radius=self.safety_radius,
+            offset=self.covering_offset,
+            boundary=self.boundary,
+            wall_margin=self.boundary_margin,
+            base_length=self.base_length,
+            rim_limit=self.rim_limit,
+            angular_limit=self.angular_velocity_limit,
+            turn_row_slack=self.tolerance,
+            cutoff=self.pair_cutoff,
+        )
+        self.last_built = built
+        violated = built.violated_rows
+        self._count_violations(built, violated, n)
+        result = self._solve(built.problem, built.keys)
+        answer: np.ndarray | None = None
+        if result.ok and result.x is not None:
+            answer = result.x
+        elif violated.size and self.relax_infeasible:
+            answer = self._relaxed(built, violated)
+        if answer is None:
+            self.last_pair_active = np.zeros(n, dtype=bool)
+            return self._brake(
+                n,
+                f"QP not solved (status {result.status!r}, residual {result.residual:.2e})",
+                stacklevel=3,
+            )
+        u = answer[: 2 * n]
+        self.last_pair_active = self._pair_active(built, u, n)
+        safe = self._rim @ u.reshape((2, n), order="F")
+        if self.breaker is not None:
+            self.breaker.update(dxu, nominal, safe, poses, self.last_pair_active)
+        return safe
+
+    def _relaxed(self, built: BodySafeQP, violated: np.ndarray) -> np.ndarray | None:
+        problem = relaxed_problem(built, violated, self.relaxation_weight)
+        self.reset_memory_only()
+        result: QPResult = self._solve(problem, built.keys)
+        self._memory = None  # the next strict QP has other variables
+        if not result.ok or result.x is None:
+            return None
+        self.relaxations += 1
+        if not self._relax_warned:
+            self._relax_warned = True
+            warnings.warn(
+                f"{self.name}: the recovery rows of {violated.size} violated pair(s)/wall(s) "
+                "could not all hold; solved with those rows relaxed (further relaxations of "
+                "this certificate are counted in `relaxations`, not warned)",
+                RelaxedCertificateWarning,
+                stacklevel=4,
+            )
+        return result.x
+
+    def reset_memory_only(self) -> None:
+        """Forget the warm start, keeping the liveness rule's state."""
+        self._memory = None
+
+    def _pair_active(self, built: BodySafeQP, u: np.ndarray, n: int) -> np.ndarray:
+        active = np.zeros(n, dtype=bool)
+        k = built.pairs.shape[0]
+        problem = built.problem
+        if k == 0 or problem.G is None or problem.h is None:
+            return active
+        slack = problem.h[:k] - problem.G[:k] @ u
+        rows = built.pairs[slack <= ACTIVE_SLACK]
+        active[rows.ravel()] = True
+        return active
+
+    def _count_violations(self, built: BodySafeQP, violated: np.ndarray, n: int) -> None:
+        if violated.size == 0:
+            return
+        k = built.pairs.shape[0]
+        robots = np.concatenate(
+            (built.pairs[violated[violated < k]].ravel(), built.wall_robots[violated[violated >= k] - k])
+        )
+        hit = np.zeros(n, dtype=bool)
+        hit[robots] = True
+        self.violation_steps += hit
+
+
+def _non_negative(name: str, value: float) -> float:
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name} must be a number; got {value!r}") from error
+    if not (math.isfinite(number) and number >= 0.0):
+        raise ValueError(f"{name} must be finite and non-negative; got {value!r}")
+    return number
