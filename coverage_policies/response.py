@@ -63,9 +63,12 @@ from numpy.typing import ArrayLike, NDArray
 from coverage_policies.partitions import PartitionKind, owners_of_points, score_coefficients
 from robotarium_sim.constants import (
     ARENA,
+    BASE_LENGTH,
     MAX_ANGULAR_VELOCITY,
     MAX_LINEAR_VELOCITY,
+    MAX_WHEEL_SPEED,
     TIME_STEP,
+    WHEEL_RADIUS,
 )
 
 if TYPE_CHECKING:
@@ -402,6 +405,8 @@ def run_response(
     rate: float | None = None,
     rng: np.random.Generator | int | None = None,
     on_event: Callable[[int, int], None] | None = None,
+    barrier_kind: Literal["unicycle_with_boundary", "body_safe"] = "unicycle_with_boundary",
+    body_safe_options: Mapping[str, Any] | None = None,
 ) -> ResponseResult:
     """Serve ``events`` from the stations ``poses`` on the emulated Robotarium.
 
@@ -429,12 +434,20 @@ def run_response(
         drawn by `poisson_arrivals` from ``rng`` (required with ``rate``).
     on_event : called as ``on_event(served, M)`` each time an event is captured or abandoned
         (for progress); it does not change the run.
+    barrier_kind : ``"unicycle_with_boundary"`` (default, above) or ``"body_safe"``:
+        ``create_body_safe_unicycle_certificate`` with ``barrier_gain`` (its linear gain, 1/s)
+        and the walls ``boundary_points`` (``safety_radius`` does not apply); the commands are
+        scaled into the wheel and turn limits before it (curvature kept) and sent as
+        certified.
+    body_safe_options : further keywords of ``create_body_safe_unicycle_certificate``.
 
     The run is deterministic: same inputs, bit-identical result.
     """
+    from robotarium_sim.barriers.body_safe import scale_to_limits
     from robotarium_sim.drive import scale_to_wheel_limit
     from robotarium_sim.robotarium import Robotarium
     from robotarium_sim.utilities.barrier_certificates import (
+        create_body_safe_unicycle_certificate,
         create_unicycle_barrier_certificate_with_boundary,
     )
 
@@ -461,16 +474,39 @@ def run_response(
     if rule == "owner":
         a, b = score_coefficients(kind, n, v if (kind == "mw" and weights is None) else weights)
         cell_owner = owners_of_points(q, stations[:2].T, a, b)
-    barrier = create_unicycle_barrier_certificate_with_boundary(
-        barrier_gain=barrier_gain,
-        safety_radius=safety_radius,
-        projection_distance=projection_distance,
-        magnitude_limit=MAX_LINEAR_VELOCITY,
-        boundary_points=tuple(bounds),
-    )
-    # rps clips the certified turn rate to pi; the robots may turn at the testbed's limit, and
-    # the barrier should not be charged with slowing every turn in place.
-    barrier.angular_velocity_limit = MAX_ANGULAR_VELOCITY
+    if barrier_kind not in ("unicycle_with_boundary", "body_safe"):
+        raise ValueError(
+            f"barrier_kind must be 'unicycle_with_boundary' or 'body_safe', got {barrier_kind!r}"
+        )
+    body_safe = barrier_kind == "body_safe"
+    barrier: Any
+    if body_safe:
+        barrier = create_body_safe_unicycle_certificate(
+            barrier_gain=barrier_gain,
+            boundary_points=tuple(bounds),
+            **dict(body_safe_options or {}),
+        )
+        # Where no wall row can bind whatever the command: the covering centre (ahead of the
+        # centre) is farther inside than the boundary margin plus the reach of one gain.
+        detour_margin = (
+            barrier.boundary_margin
+            + barrier.covering_offset
+            + 2.0 * barrier.rim_limit / barrier.barrier_gain
+        )
+    else:
+        barrier = create_unicycle_barrier_certificate_with_boundary(
+            barrier_gain=barrier_gain,
+            safety_radius=safety_radius,
+            projection_distance=projection_distance,
+            magnitude_limit=MAX_LINEAR_VELOCITY,
+            boundary_points=tuple(bounds),
+        )
+        # rps clips the certified turn rate to pi; the robots may turn at the testbed's limit,
+        # and the barrier should not be charged with slowing every turn in place.
+        barrier.angular_velocity_limit = MAX_ANGULAR_VELOCITY
+        # Where the walls' barrier (projected points (safety_radius + projection_distance) / 2
+        # inside) cannot stop a robot whose centre is heading there from any direction.
+        detour_margin = 0.5 * (safety_radius + projection_distance) + projection_distance
 
     nan = np.full(m, np.nan)
     dispatch, capture, predicted, from_station = nan.copy(), nan.copy(), nan.copy(), nan.copy()
@@ -504,9 +540,6 @@ def run_response(
     detour_goal = np.zeros((2, n))
     stall_steps = round(STALL_TIME / TIME_STEP)
     detour_steps = np.ceil((DETOUR_REACH / v + DETOUR_SLACK) / TIME_STEP).astype(np.intp)
-    # Where the walls' barrier (projected points (safety_radius + projection_distance) / 2
-    # inside) cannot stop a robot whose centre is heading there from any direction.
-    detour_margin = 0.5 * (safety_radius + projection_distance) + projection_distance
 
     robotarium = Robotarium(
         n,
@@ -613,6 +646,11 @@ def run_response(
             # it here first (curvature kept) leaves only real constraint changes to the barrier.
             point_speed = np.hypot(dxu[0], projection_distance * dxu[1])
             dxu *= MAX_LINEAR_VELOCITY / np.maximum(point_speed, MAX_LINEAR_VELOCITY)
+            if body_safe:
+                # Into the limits first, so that the certificate's changes are its own.
+                dxu = scale_to_limits(
+                    dxu, BASE_LENGTH, WHEEL_RADIUS * MAX_WHEEL_SPEED, MAX_ANGULAR_VELOCITY
+                )
             safe = barrier(dxu, x)
             for i in np.flatnonzero(on_detour):
                 if state[i] == TRAVEL:
@@ -629,7 +667,9 @@ def run_response(
                     others = np.hypot(x[0] - x[0, i], x[1] - x[1, i])
                     others[i] = np.inf
                     clearance[j] = min(clearance[j], float(others.min()))
-            robotarium.set_velocities(ids, scale_to_wheel_limit(safe))
+            # The body-safe certificate's answer is within the wheel limits by its constraints
+            # (scaling it would void its guarantee); the rps one is scaled to them.
+            robotarium.set_velocities(ids, safe if body_safe else scale_to_wheel_limit(safe))
             robotarium.step()
             steps += 1
         report = robotarium.safety_report

@@ -233,6 +233,8 @@ def run_testbed(
     projection_distance: float = 0.05,
     angular_velocity_limit: float = math.pi,
     policy_point: Literal["centre", "projected"] = "centre",
+    barrier_kind: Literal["si_with_boundary", "body_safe"] = "si_with_boundary",
+    body_safe_options: Mapping[str, Any] | None = None,
 ) -> RunResult:
     """The policy on the emulated Robotarium, the standard rps pattern.
 
@@ -243,6 +245,10 @@ def run_testbed(
     ``create_single_integrator_barrier_certificate_with_boundary`` at the projected points,
     mapped by ``si_to_uni_dyn`` of ``create_si_to_uni_mapping``, scaled so that no wheel
     exceeds its limit (curvature kept) and sent with ``set_velocities``; then ``step()``.
+    With ``barrier_kind="body_safe"`` the velocity is mapped first and the unicycle command
+    certified by ``create_body_safe_unicycle_certificate`` (bodies, the testbed's collision
+    rule, walls and the wheel limits in one QP) and sent as certified, with no scaling after
+    the certificate (which would void its guarantee).
 
     Parameters
     ----------
@@ -256,6 +262,11 @@ def run_testbed(
         parameters (rps defaults; the boundary defaults to the settings' domain).
     projection_distance, angular_velocity_limit : the SI-to-unicycle mapping's.
     policy_point : where the policy is evaluated, see above.
+    barrier_kind : ``"si_with_boundary"`` (default) or ``"body_safe"``, see above; the
+        body-safe certificate takes ``barrier_gain`` (its linear gain, 1/s) and the boundary,
+        not ``safety_radius`` or ``magnitude_limit``.
+    body_safe_options : further keywords of ``create_body_safe_unicycle_certificate``
+        (``recovery_speed``, ``safety_margin``, ``liveness``).
 
     The logged positions are those the policy was evaluated at; ``headings`` the robots'
     headings; ``safety`` the Robotarium's `SafetyReport` at the end.
@@ -267,11 +278,16 @@ def run_testbed(
     from robotarium_sim.drive import scale_to_wheel_limit
     from robotarium_sim.robotarium import Robotarium
     from robotarium_sim.utilities.barrier_certificates import (
+        create_body_safe_unicycle_certificate,
         create_single_integrator_barrier_certificate_with_boundary,
     )
     from robotarium_sim.utilities.transformations import create_si_to_uni_mapping
 
     pol = get_policy(policy)
+    if barrier_kind not in ("si_with_boundary", "body_safe"):
+        raise ValueError(
+            f"barrier_kind must be 'si_with_boundary' or 'body_safe', got {barrier_kind!r}"
+        )
     _check_run_args(tolerance, max_steps, TIME_STEP)
     if policy_point not in ("centre", "projected"):
         raise ValueError(f"policy_point must be 'centre' or 'projected', got {policy_point!r}")
@@ -285,12 +301,18 @@ def run_testbed(
     if start_poses.shape != (3, n):
         raise ValueError(f"poses must have shape (3, {n}), got shape {start_poses.shape}")
     bounds = settings.domain.as_tuple() if boundary_points is None else boundary_points
-    barrier = create_single_integrator_barrier_certificate_with_boundary(
-        barrier_gain=barrier_gain,
-        safety_radius=safety_radius,
-        magnitude_limit=magnitude_limit,
-        boundary_points=bounds,
-    )
+    barrier: Any
+    if barrier_kind == "body_safe":
+        barrier = create_body_safe_unicycle_certificate(
+            barrier_gain=barrier_gain, boundary_points=bounds, **dict(body_safe_options or {})
+        )
+    else:
+        barrier = create_single_integrator_barrier_certificate_with_boundary(
+            barrier_gain=barrier_gain,
+            safety_radius=safety_radius,
+            magnitude_limit=magnitude_limit,
+            boundary_points=bounds,
+        )
     si_to_uni_dyn, uni_to_si_states = create_si_to_uni_mapping(
         projection_distance=projection_distance, angular_velocity_limit=angular_velocity_limit
     )
@@ -319,9 +341,13 @@ def run_testbed(
             if converged or steps >= max_steps:
                 break
             log.velocities.append(out.velocities)
-            dxi = barrier(out.velocities.T, points)
-            # Within the wheel limit by scaling, not by the testbed's per-wheel clipping.
-            robotarium.set_velocities(ids, scale_to_wheel_limit(si_to_uni_dyn(dxi, x)))
+            if barrier_kind == "body_safe":
+                # The wheel limits are constraints of the certificate: sent as certified.
+                robotarium.set_velocities(ids, barrier(si_to_uni_dyn(out.velocities.T, x), x))
+            else:
+                dxi = barrier(out.velocities.T, points)
+                # Within the wheel limit by scaling, not by the testbed's per-wheel clipping.
+                robotarium.set_velocities(ids, scale_to_wheel_limit(si_to_uni_dyn(dxi, x)))
             robotarium.step()
             steps += 1
         # The last get_poses() is not followed by step(): the report counts the steps taken.

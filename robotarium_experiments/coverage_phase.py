@@ -107,13 +107,15 @@ def run_policy(
             backend_options=options or None,
             tolerance=stop.tolerance,
             max_steps=stop.max_steps,
-            barrier_gain=barrier.gain,
+            barrier_gain=barrier.resolved_gain,
             safety_radius=barrier.safety_radius,
             magnitude_limit=barrier.magnitude_limit,
             boundary_points=None if barrier.boundary is None else barrier.boundary.as_tuple(),
             projection_distance=barrier.projection_distance,
             angular_velocity_limit=backend.angular_velocity_limit,
             policy_point=backend.policy_point,
+            barrier_kind=barrier.kind,
+            body_safe_options=barrier.body_safe_options(),
         )
         assert run.headings is not None and run.safety is not None
         headings = run.headings

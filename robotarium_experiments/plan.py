@@ -29,7 +29,7 @@ from coverage_policies.policies import (
 )
 from coverage_policies.response import DEFAULT_GIVE_UP, poisson_arrivals
 from coverage_policies.targets import sample_targets
-from robotarium_experiments.scenario import TESTBED_BACKENDS, Scenario, ScenarioError
+from robotarium_experiments.scenario import TESTBED_BACKENDS, BarrierSpec, Scenario, ScenarioError
 from robotarium_sim.backends.kinematic import discs_overlapping
 from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY, TIME_STEP
 
@@ -228,23 +228,47 @@ def _warnings(scenario: Scenario, speeds: FloatArray, poses: FloatArray) -> list
                 f"testbed's {MAX_LINEAR_VELOCITY} m/s: the barrier's magnitude_limit and the "
                 "wheel limit cap them on the testbed, while the response times assume v_i"
             )
-        limit = scenario.barrier.magnitude_limit
+        barrier = scenario.barrier
+        if barrier.kind == "body_safe":
+            out += _body_safe_start_warnings(barrier, poses)
+            return out
+        limit = barrier.magnitude_limit
         if limit < speeds.max() - 1e-12:
             out.append(
                 f"barrier.magnitude_limit {limit:g} m/s is below the top speed "
                 f"{speeds.max():.4g} m/s"
             )
-        ahead = poses[:2] + scenario.barrier.projection_distance * np.vstack(
+        ahead = poses[:2] + barrier.projection_distance * np.vstack(
             [np.cos(poses[2]), np.sin(poses[2])]
         )
-        close = discs_overlapping(ahead, scenario.barrier.safety_radius)
+        close = discs_overlapping(ahead, barrier.safety_radius)
         if len(close):
             out.append(
                 f"{len(close)} pair(s) of robots start closer than barrier.safety_radius "
-                f"{scenario.barrier.safety_radius:g} m (first {close[0].tolist()}): the "
+                f"{barrier.safety_radius:g} m (first {close[0].tolist()}): the "
                 "certificate cannot hold its constraint at the start"
             )
     return out
+
+
+def _body_safe_start_warnings(barrier: BarrierSpec, poses: FloatArray) -> list[str]:
+    """Pairs whose covering discs start inside the body-safe certificate's distance."""
+    from robotarium_sim.utilities.barrier_certificates import (
+        create_body_safe_unicycle_certificate,
+    )
+
+    certificate = create_body_safe_unicycle_certificate(safety_margin=barrier.safety_margin)
+    ahead = poses[:2] + certificate.covering_offset * np.vstack(
+        [np.cos(poses[2]), np.sin(poses[2])]
+    )
+    close = discs_overlapping(ahead, certificate.safety_radius)
+    if not len(close):
+        return []
+    return [
+        f"{len(close)} pair(s) of robots start closer than the body-safe certificate's "
+        f"{certificate.safety_radius:.4g} m between covering discs (first {close[0].tolist()}): "
+        f"it drives them apart at barrier.recovery_speed {barrier.recovery_speed:g} m/s first"
+    ]
 
 
 def build_plan(scenario: Scenario) -> Plan:
@@ -444,7 +468,7 @@ def _response_problems(scenario: Scenario, speeds: FloatArray) -> list[str]:
             f"room for events in the domain {scenario.domain.as_tuple()}"
         )
     b = scenario.barrier
-    if b.safety_radius <= b.projection_distance:
+    if b.kind == "si_with_boundary" and b.safety_radius <= b.projection_distance:
         problems.append(
             f"barrier.safety_radius: must be > barrier.projection_distance "
             f"({b.projection_distance:g}) for the response runs' unicycle certificate (radius "

@@ -65,12 +65,14 @@ def respond(
         dwell=spec.dwell,
         backend=spec.backend,
         backend_options=response_backend_options(sc),
-        barrier_gain=sc.barrier.gain,
+        barrier_gain=sc.barrier.resolved_gain,
         safety_radius=response_safety_radius(sc),
         projection_distance=sc.barrier.projection_distance,
         boundary_points=response_walls(sc),
         max_time=max_time,
         on_event=on_event,
+        barrier_kind="body_safe" if sc.barrier.kind == "body_safe" else "unicycle_with_boundary",
+        body_safe_options=sc.barrier.body_safe_options(),
     )
     return ResponseRun(result=result, max_time=max_time, wall_time=time.perf_counter() - start)
 

@@ -148,13 +148,22 @@ def response_settings(state: RunState) -> dict[str, Any] | None:
         "walls": list(response_walls(sc)),
         "backend": spec.backend,
         "backend_options": response_backend_options(sc),
-        "barrier": {
-            "kind": "unicycle_with_boundary",
-            "gain": b.gain,
-            "safety_radius": response_safety_radius(sc),
-            "projection_distance": b.projection_distance,
-            "magnitude_limit": MAX_LINEAR_VELOCITY,
-        },
+        "barrier": (
+            {
+                "kind": "unicycle_with_boundary",
+                "gain": b.resolved_gain,
+                "safety_radius": response_safety_radius(sc),
+                "projection_distance": b.projection_distance,
+                "magnitude_limit": MAX_LINEAR_VELOCITY,
+            }
+            if b.kind == "si_with_boundary"
+            else {
+                "kind": "body_safe",
+                "gain": b.resolved_gain,
+                "projection_distance": b.projection_distance,
+                **(b.body_safe_options() or {}),
+            }
+        ),
         "give_up": list(DEFAULT_GIVE_UP),
         "seed": spec.seed,
         "rng": f"numpy.random.default_rng({rng}).spawn(2): single, stream",

@@ -31,7 +31,7 @@ from coverage_policies.runs import (
     INITIAL_SPACING,
     INITIAL_WIDTH,
 )
-from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY
+from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY, TIME_STEP
 
 PolicyName = Literal["lloyd", "temporal", "power"]
 assert set(get_args(PolicyName)) == set(POLICIES), "keep PolicyName in step with POLICIES"
@@ -258,15 +258,63 @@ class BackendSpec(_Model):
         return self
 
 
-class BarrierSpec(_Model):
-    """The barrier certificate of testbed runs (the ideal backend has none)."""
+#: Barrier gains when ``barrier.gain`` is omitted: the cubic SI certificate's and the linear
+#: body-safe certificate's (1/s).
+DEFAULT_BARRIER_GAINS = {"si_with_boundary": 100.0, "body_safe": 5.0}
 
-    kind: Literal["si_with_boundary"] = "si_with_boundary"
-    gain: PosFloat = 100.0
+
+class BarrierSpec(_Model):
+    """The barrier certificate of testbed runs (the ideal backend has none).
+
+    ``si_with_boundary``: rps' single-integrator certificate with walls at the projected
+    points, the SI-to-unicycle mapping, then the commands scaled to the wheel limit.
+    ``body_safe``: the mapping, then ``create_body_safe_unicycle_certificate`` (bodies, the
+    testbed's collision rule, walls and the wheel limits in one QP; no scaling after it).
+    """
+
+    kind: Literal["si_with_boundary", "body_safe"] = "si_with_boundary"
+    gain: PosFloat | None = None
     safety_radius: PosFloat = 0.17
     magnitude_limit: PosFloat = MAX_LINEAR_VELOCITY
     projection_distance: PosFloat = 0.05
     boundary: DomainSpec | None = None
+    recovery_speed: PosFloat = 0.05
+    safety_margin: NonNegFloat = 0.005
+    liveness: bool = True
+
+    @property
+    def resolved_gain(self) -> float:
+        """``gain``, or the kind's default when omitted."""
+        return DEFAULT_BARRIER_GAINS[self.kind] if self.gain is None else self.gain
+
+    def body_safe_options(self) -> dict[str, Any] | None:
+        """Keywords of ``create_body_safe_unicycle_certificate`` beyond the gain and boundary
+        (None for the SI kind)."""
+        if self.kind != "body_safe":
+            return None
+        return {
+            "recovery_speed": self.recovery_speed,
+            "safety_margin": self.safety_margin,
+            "liveness": self.liveness,
+        }
+
+    @model_validator(mode="after")
+    def _check(self) -> BarrierSpec:
+        problems: list[tuple[tuple[str | int, ...], str]] = []
+        # safety_radius and magnitude_limit are not read by kind 'body_safe' (its distance
+        # comes from the body and the collision rule, its speed limit from the wheels), nor
+        # recovery_speed, safety_margin and liveness by the SI kind; all stay in the schema so
+        # that a dumped scenario validates again.
+        if self.kind == "body_safe" and self.gain is not None and self.gain * TIME_STEP >= 1.0:
+            problems.append(
+                (
+                    ("gain",),
+                    f"kind 'body_safe' needs gain * {TIME_STEP} s < 1 (a linear class-K gain "
+                    f"in 1/s, default 5), got {self.gain:g}",
+                )
+            )
+        _raise(problems)
+        return self
 
 
 class StopSpec(_Model):

@@ -104,9 +104,7 @@ def drive(
         robotarium.step()
     final = robotarium.get_poses()
     data = np.array(rows)
-    trace = Trace(
-        data[:, 0], data[:, 1], data[:, 2], data[:, 3], data[:, 4], final, robotarium
-    )
+    trace = Trace(data[:, 0], data[:, 1], data[:, 2], data[:, 3], data[:, 4], final, robotarium)
     return trace, certificate
 
 
@@ -365,7 +363,5 @@ def test_bad_arguments_are_named() -> None:
 
 def test_recovery_time_bound() -> None:
     # 2.5 cm deep: 1.5 cm at 0.05 m/s, then from 1 cm to the 5 mm margin at rate 5 /s.
-    assert recovery_time_bound(0.025, 5.0, 0.05, 0.005) == pytest.approx(
-        0.3 + math.log(2.0) / 5.0
-    )
+    assert recovery_time_bound(0.025, 5.0, 0.05, 0.005) == pytest.approx(0.3 + math.log(2.0) / 5.0)
     assert recovery_time_bound(0.004, 5.0, 0.05, 0.005) == 0.0

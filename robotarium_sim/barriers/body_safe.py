@@ -340,9 +340,7 @@ def build_body_safe_qp(
         vals.append(np.concatenate((np.tile([-1.0, 1.0], n), np.tile([1.0, -1.0], n))))
         rhs.append(np.full(2 * n, turn_limit - turn_row_slack))
         keys.append(
-            np.int64(n) * n
-            + 4 * n
-            + np.concatenate((2 * robots, 2 * robots + 1)).astype(np.int64)
+            np.int64(n) * n + 4 * n + np.concatenate((2 * robots, 2 * robots + 1)).astype(np.int64)
         )
 
     n_var = 2 * n
@@ -393,9 +391,7 @@ def relaxed_problem(built: BodySafeQP, rows: np.ndarray, weight: float) -> qpsol
     return qpsolvers.Problem(P, q, G, problem.h, lb=lb, ub=ub)
 
 
-def recovery_time_bound(
-    depth: float, gain: float, recovery_speed: float, margin: float
-) -> float:
+def recovery_time_bound(depth: float, gain: float, recovery_speed: float, margin: float) -> float:
     """Seconds an isolated pair ``depth`` m inside its certified distance needs to be outside
     the true (uninflated) one: ``h' = min(gain |h|, kappa)`` from ``h = -depth`` to
     ``h = -margin`` (module docstring)."""

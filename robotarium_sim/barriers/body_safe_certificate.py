@@ -88,8 +88,8 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
     relaxations : int
         Calls answered by the relaxed QP.
     violation_steps : numpy.ndarray of int, shape (N,)
-        Calls in which each robot had a violated pair or wall row (its covering disc
-        inside another's certified distance, or outside the boundary margin).
+        Calls in which each robot's covering disc overlapped another's, or its covering
+        centre was more than ``safety_margin`` past the boundary margin.
     breaker : DeadlockBreaker or None
         The liveness rule's state (``None`` without ``liveness``).
     last_pair_active : numpy.ndarray of bool, shape (N,)
@@ -198,7 +198,7 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         )
         self.last_built = built
         violated = built.violated_rows
-        self._count_violations(built, violated, n)
+        self._count_violations(built, n)
         result = self._solve(built.problem, built.keys)
         answer: np.ndarray | None = None
         if result.ok and result.x is not None:
@@ -253,16 +253,17 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         active[rows.ravel()] = True
         return active
 
-    def _count_violations(self, built: BodySafeQP, violated: np.ndarray, n: int) -> None:
-        if violated.size == 0:
-            return
-        k = built.pairs.shape[0]
-        robots = np.concatenate(
-            (built.pairs[violated[violated < k]].ravel(), built.wall_robots[violated[violated >= k] - k])
-        )
-        hit = np.zeros(n, dtype=bool)
-        hit[robots] = True
-        self.violation_steps += hit
+    def _count_violations(self, built: BodySafeQP, n: int) -> None:
+        # Overlapping covering discs, or a covering centre past the boundary margin: the
+        # certified distance less its margin (sampled-data overshoots of the margin are not
+        # violations).
+        pairs = built.pairs[built.pair_h < -self.safety_margin]
+        walls = built.wall_robots[built.wall_h < -self.safety_margin]
+        if pairs.size or walls.size:
+            hit = np.zeros(n, dtype=bool)
+            hit[pairs.ravel()] = True
+            hit[walls] = True
+            self.violation_steps += hit
 
 
 def _non_negative(name: str, value: float) -> float:

@@ -12,21 +12,28 @@ Intent
     e_perp``: for commands from ``create_si_to_uni_mapping`` that is the single-integrator
     velocity the robot was asked for, its *intent*.
 
-Stall
+Yield (the rule, part 1)
+    Each robot keeps a *pressure* ``p_i`` in ``[0, 1]``: the fraction of its asked intent that
+    the certificate removed while a pair row was active for it, smoothed by a first-order
+    filter of time constant ``pressure_time`` (1 s). Its intent is turned ``yield_angle p_i``
+    (up to 1.4 rad) to its right. A robot pressed by a neighbour starts to slide past it on
+    the neighbour's left before it stops; the pressure fades once it moves freely.
+
+Stall and detour (the rule, part 2)
     A robot is *blocked* in a step when its nominal intent is faster than ``min_speed``
     (0.01 m/s), the certified command moves the point along that intent by less than
     ``progress_fraction`` (0.25) of its speed, and a pair row of the QP is active for it (a
     robot held back by a wall only, or braking on its own, is not blocked). A robot blocked in
-    ``stall_time`` (1 s) of consecutive steps is *stalled*.
+    ``stall_time`` (1 s) of consecutive steps turns its intent ``detour_angle`` (60 degrees)
+    to its right for ``detour_time`` (1.5 s) (or its yield angle, if larger), then follows the
+    rule's part 1 again (and may stall and detour again).
 
-Detour (the rule)
-    A stalled robot's intent is rotated ``detour_angle`` (60 degrees) to its right for
-    ``detour_time`` (1.5 s), then it follows its nominal command again (and may stall and
-    detour again). Two robots meeting head-on both turn right and pass each other left side
-    to left side; a robot blocked by one that is parked is led round it on that robot's
-    left; robots crossing at a point all turn right, which makes them circle round it the
-    same way instead of pushing at its centre. The rule is a function of the calls only
-    (no randomness): the same calls give the same commands.
+Why it breaks symmetric deadlocks: two robots meeting head-on are pressed alike and both turn
+right, so they pass each other left side to left side; a robot blocked by one that is parked
+is led round it on that robot's left; robots crossing at a point all turn right, which makes
+them circle round it the same way instead of pushing at its centre. Without the rule the
+head-on pair stops for ever on its line (tests/test_body_safe.py). The rule is a function of
+the calls only (no randomness): the same calls give the same commands.
 
 The certificate still certifies the shaped command, so the rule changes where the robots go,
 never whether they are safe.
@@ -45,16 +52,14 @@ DETOUR_ANGLE = math.pi / 3
 PROGRESS_FRACTION = 0.25
 MIN_SPEED = 0.01
 INTENT_DISTANCE = 0.05
-YIELD_ANGLE = math.pi / 3
-PRESSURE_TIME = 0.5
+YIELD_ANGLE = 1.4
+PRESSURE_TIME = 1.0
 
 
 def intent(dxu: np.ndarray, poses: np.ndarray, distance: float) -> np.ndarray:
     """Velocity ``(2, N)`` of the points ``distance`` ahead under commands ``dxu`` ``(2, N)``."""
     c, s = np.cos(poses[2]), np.sin(poses[2])
-    return np.vstack(
-        (c * dxu[0] - distance * s * dxu[1], s * dxu[0] + distance * c * dxu[1])
-    )
+    return np.vstack((c * dxu[0] - distance * s * dxu[1], s * dxu[0] + distance * c * dxu[1]))
 
 
 class DeadlockBreaker:
@@ -66,6 +71,8 @@ class DeadlockBreaker:
         Seconds between calls (the testbed's 0.033).
     stall_time, detour_time : float
         Seconds blocked before a detour; seconds a detour lasts.
+    yield_angle, pressure_time : float
+        Largest turn of the intent under pressure, rad; the pressure's time constant, s.
     detour_angle : float
         Rotation of the intent to the right during a detour, rad (in ``(0, pi)``).
     progress_fraction, min_speed, intent_distance : float
@@ -79,6 +86,8 @@ class DeadlockBreaker:
         Steps left on each robot's detour (0: none).
     detours : numpy.ndarray of int, shape (N,)
         Detours started by each robot.
+    pressure : numpy.ndarray, shape (N,)
+        Each robot's smoothed pressure in ``[0, 1]``.
     """
 
     def __init__(
@@ -106,6 +115,10 @@ class DeadlockBreaker:
             raise ValueError(f"detour_angle must lie in (0, pi); got {detour_angle!r}")
         if not 0.0 < progress_fraction < 1.0:
             raise ValueError(f"progress_fraction must lie in (0, 1); got {progress_fraction!r}")
+        if not 0.0 <= yield_angle < math.pi:
+            raise ValueError(f"yield_angle must lie in [0, pi); got {yield_angle!r}")
+        if not (math.isfinite(pressure_time) and pressure_time > 0.0):
+            raise ValueError(f"pressure_time must be finite and positive; got {pressure_time!r}")
         if not (math.isfinite(min_speed) and min_speed >= 0.0):
             raise ValueError(f"min_speed must be finite and non-negative; got {min_speed!r}")
         self.time_step = float(time_step)
@@ -131,12 +144,11 @@ class DeadlockBreaker:
 
     def angles(self) -> np.ndarray:
         """Rotation of each robot's intent to its right, rad ``(N,)``."""
-        return np.where(
-            self.detour_steps_left > 0, self.detour_angle, self.yield_angle * self.pressure
-        )
+        pressed = self.yield_angle * self.pressure
+        return np.where(self.detour_steps_left > 0, np.maximum(self.detour_angle, pressed), pressed)
 
     def shape(self, dxu: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        """The nominal commands ``(2, N)`` with each detouring robot's intent turned right.
+        """The nominal commands ``(2, N)`` with each robot's intent turned right by its angle.
 
         A new array; robots not on a detour keep their command bit for bit.
         """
@@ -170,6 +182,8 @@ class DeadlockBreaker:
         ----------
         nominal : numpy.ndarray, shape (2, N)
             The commands as given to the certificate (before :meth:`shape`).
+        shaped : numpy.ndarray, shape (2, N)
+            The commands :meth:`shape` made of them (what the QP was asked).
         certified : numpy.ndarray, shape (2, N)
             The certificate's answer.
         poses : numpy.ndarray, shape (3, N)
@@ -195,10 +209,7 @@ class DeadlockBreaker:
         speed = np.hypot(wanted[0], wanted[1])
         along = np.einsum("kn,kn->n", wanted, got) / np.maximum(speed, 1e-300)
         blocked = (
-            (speed > self.min_speed)
-            & (along < self.progress_fraction * speed)
-            & pair_active
-            & ~on
+            (speed > self.min_speed) & (along < self.progress_fraction * speed) & pair_active & ~on
         )
         self.blocked_steps = np.where(blocked, self.blocked_steps + 1, 0)
         stalled = self.blocked_steps >= self.stall_steps
