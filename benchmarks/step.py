@@ -9,13 +9,20 @@ The baseline is built the way the classic simulator builds it: a dense QP assemb
 pair in a Python double loop, solved by cvxopt (dense OSQP when cvxopt is missing), with the
 classic explicit-Euler unicycle update.
 
-    python benchmarks/step.py            # N = 10, 50, 200
-    python benchmarks/step.py --sizes 10 50 --steps 60
+The hard case follows (``--crowd-sizes``, empty to skip): robots where ``Robotarium(N)``
+puts them (spacing 0.2 m, random headings) with random goals (benchmarks/crowd.py's), so
+the barrier starts in a packed, disordered crowd; milliseconds per certificate call, median
+and p95, of the SI certificate (then the mapping and scaling) and of the body-safe unicycle
+certificate, each in its own PyBullet run.
+
+    python benchmarks/step.py            # N = 10, 50, 200; hard case 50, 100, 200
+    python benchmarks/step.py --sizes 10 50 --steps 60 --crowd-sizes 100
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 from collections.abc import Callable
@@ -176,10 +183,41 @@ def time_baseline(n: int, steps: int) -> float:
     return 1e3 * statistics.median(totals[1:])
 
 
+def time_crowd(n: int, pipeline: str, steps: int) -> tuple[float, float, float]:
+    """Median and p95 ms per certificate call, and median ms per full step, hard case."""
+    from crowd import body_safe_pipeline, goal_points, si_pipeline
+
+    rng = np.random.default_rng(0)
+    robotarium = Robotarium(n, show_figure=False, sim_in_real_time=False, seed=0)
+    goals = goal_points(n, rng)
+    if pipeline == "body_safe":
+        step, _ = body_safe_pipeline()
+    else:
+        step = si_pipeline(create_single_integrator_barrier_certificate_with_boundary())
+    calls, totals = [], []
+    for _ in range(steps):
+        t0 = time.perf_counter()
+        x = robotarium.get_poses()
+        t1 = time.perf_counter()
+        dxu = step(x, goals)
+        t2 = time.perf_counter()
+        robotarium.set_velocities(np.arange(n), dxu)
+        robotarium.step()
+        calls.append(t2 - t1)
+        totals.append(time.perf_counter() - t0)
+    robotarium.close()
+    return (
+        1e3 * statistics.median(calls),
+        1e3 * float(np.percentile(calls, 95)),
+        1e3 * statistics.median(totals),
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[10, 50, 200])
     parser.add_argument("--steps", type=int, default=100, help="steps timed per case")
+    parser.add_argument("--crowd-sizes", type=int, nargs="*", default=[50, 100, 200])
     args = parser.parse_args()
 
     print(
@@ -196,6 +234,20 @@ def main() -> None:
             f"{baseline_ms:>12.2f} {baseline_ms / pybullet_ms:>18.1f}"
         )
     print("goals: N=50 baseline/pybullet >= 3; N=200 pybullet < 50 ms")
+    if not args.crowd_sizes:
+        return
+    print(
+        f"\nhard case (default start, random goals), PyBullet, load {os.getloadavg()[0]:.2f}:\n"
+        f"{'N':>5} {'SI ms median':>13} {'SI ms p95':>10} {'body-safe median':>17} "
+        f"{'body-safe p95':>14} {'body-safe step ms':>18}"
+    )
+    for n in args.crowd_sizes:
+        si_median, si_p95, _ = time_crowd(n, "si", args.steps)
+        median, p95, total = time_crowd(n, "body_safe", args.steps)
+        print(
+            f"{n:>5} {si_median:>13.2f} {si_p95:>10.2f} {median:>17.2f} {p95:>14.2f} {total:>18.2f}"
+        )
+    print("goals (body-safe): p95 < 15 ms at N=100, < 40 ms at N=200")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from robotarium_sim.barriers.body_safe import (
+    BODY_RADIUS,
     build_body_safe_qp,
     covering_disc,
     recovery_time_bound,
@@ -117,7 +118,7 @@ def reached(final: np.ndarray, goals: np.ndarray) -> np.ndarray:
 def assert_safe(trace: Trace, after: int = 0) -> None:
     """The testbed's rule, bodies and limits hold in every step from ``after`` on."""
     assert trace.collisions[after:].sum() == 0
-    assert trace.centre[after:].min() > ROBOT_DIAMETER
+    assert trace.centre[after:].min() > 2 * BODY_RADIUS
     assert trace.wheels.max() <= MAX_WHEEL_SPEED
     assert trace.turn.max() <= MAX_ANGULAR_VELOCITY
     report = trace.robotarium.safety_report
@@ -126,19 +127,22 @@ def assert_safe(trace: Trace, after: int = 0) -> None:
 
 
 def test_covering_disc_holds_the_body_and_the_collision_disc() -> None:
+    # The GRITSbot's own body: 0.01875 m ahead, radius 0.07375 m.
     offset, radius = covering_disc(ROBOT_DIAMETER / 2, COLLISION_CHECK_OFFSET, COLLISION_DIAMETER)
-    assert offset == pytest.approx(0.01875)
-    assert radius == pytest.approx(0.07375)
-    # Body disc and collision disc inside, touching the covering circle at the back and front.
-    assert offset + ROBOT_DIAMETER / 2 == pytest.approx(radius)
+    assert (offset, radius) == pytest.approx((0.01875, 0.07375))
+    # The default body (5 mm for PyBullet's tilt): body and collision disc inside, touching the
+    # covering circle at the back and at the front.
+    offset, radius = covering_disc(BODY_RADIUS, COLLISION_CHECK_OFFSET, COLLISION_DIAMETER)
+    assert (offset, radius) == pytest.approx((0.01625, 0.07625))
+    assert offset + BODY_RADIUS == pytest.approx(radius)
     assert abs(COLLISION_CHECK_OFFSET - offset) + COLLISION_DIAMETER / 2 == pytest.approx(radius)
     certificate = create_body_safe_unicycle_certificate()
-    assert certificate.safety_radius == pytest.approx(2 * 0.07375 + 0.005)
+    assert certificate.safety_radius == pytest.approx(2 * 0.07625 + 0.005)
 
 
 def test_covering_distance_implies_both_rules() -> None:
     # Random pose pairs whose covering centres are 2 rho apart: never a collision, never bodies.
-    offset, radius = covering_disc(ROBOT_DIAMETER / 2, COLLISION_CHECK_OFFSET, COLLISION_DIAMETER)
+    offset, radius = covering_disc(BODY_RADIUS, COLLISION_CHECK_OFFSET, COLLISION_DIAMETER)
     rng = np.random.default_rng(0)
     headings = rng.uniform(-np.pi, np.pi, (2, 5000))
     bearing = rng.uniform(-np.pi, np.pi, 5000)
@@ -146,7 +150,7 @@ def test_covering_distance_implies_both_rules() -> None:
     q2 = 2 * radius * (1 + 1e-9) * np.vstack((np.cos(bearing), np.sin(bearing)))
     c1 = q1 - offset * np.vstack((np.cos(headings[0]), np.sin(headings[0])))
     c2 = q2 - offset * np.vstack((np.cos(headings[1]), np.sin(headings[1])))
-    assert np.hypot(*(c1 - c2)).min() >= ROBOT_DIAMETER - 1e-12
+    assert np.hypot(*(c1 - c2)).min() >= 2 * BODY_RADIUS - 1e-12
     p1 = c1 + COLLISION_CHECK_OFFSET * np.vstack((np.cos(headings[0]), np.sin(headings[0])))
     p2 = c2 + COLLISION_CHECK_OFFSET * np.vstack((np.cos(headings[1]), np.sin(headings[1])))
     assert np.hypot(*(p1 - p2)).min() >= COLLISION_DIAMETER - 1e-12
@@ -209,7 +213,7 @@ def test_back_to_back_while_reversing() -> None:
     assert_safe(trace)
     assert trace.covering.min() >= 2 * certificate.covering_radius
     # They closed in until the covering discs stopped them: to within 1 cm of the closest
-    # centres that allows (backs 0.115 m apart; points 0.05 m ahead held 0.17 m apart would
+    # centres that allows (backs 0.125 m apart; points 0.05 m ahead held 0.17 m apart would
     # have let the centres come to 0.07 m).
     closest = certificate.safety_radius - 2 * certificate.covering_offset
     assert closest <= trace.centre.min() < closest + 0.01
@@ -234,14 +238,14 @@ def test_robot_pinned_in_a_corner_by_another() -> None:
     trace, certificate = drive(start, goals, 300)
     assert_safe(trace)
     # Every body stays inside the arena: centres at least the body radius from both walls.
-    assert trace.final[0].min() - xmin >= ROBOT_DIAMETER / 2 - 1e-9
-    assert trace.final[1].min() - ymin >= ROBOT_DIAMETER / 2 - 1e-9
+    assert trace.final[0].min() - xmin >= BODY_RADIUS - 1e-9
+    assert trace.final[1].min() - ymin >= BODY_RADIUS - 1e-9
     assert trace.covering.min() >= 2 * certificate.covering_radius
 
 
 def test_start_inside_the_safety_distance_is_recovered_within_2_s() -> None:
     # Facing each other, centres 0.14 m apart: the testbed's rule fires at the start.
-    start = np.array([[-0.07, 0.07, 0.4], [0.0, 0.0, 0.3], [0.0, np.pi, 1.0]])
+    start = np.array([[-0.07, 0.07, 0.5], [0.0, 0.0, 0.3], [0.0, np.pi, 1.0]])
     goals = start[:2].copy()
     trace, certificate = drive(start, goals, 120)
     assert trace.collisions[0] == 1
@@ -291,7 +295,8 @@ def test_hundred_robots_random_goals_pybullet() -> None:
         robotarium.step()
     report = robotarium.safety_report
     robotarium.close()
-    assert min(closest) > ROBOT_DIAMETER
+    assert min(closest) > 2 * BODY_RADIUS
+    assert report.body_contacts == 0
     assert report.actuator_violations == 0 and report.boundary_violations == 0
     assert certificate.failures == 0
 

@@ -2,8 +2,11 @@
 
 What it keeps
     (a) the testbed's collision rule never fires: the points ``a = 0.025`` m ahead of two robots
-    stay at least ``D = 0.135`` m apart; (b) bodies (discs of radius ``b = 0.055`` m at the
-    centres) never overlap; (c) every robot's centre stays in the arena; (d) no wheel exceeds
+    stay at least ``D = 0.135`` m apart; (b) bodies never overlap: discs of radius ``b`` at the
+    centres, ``b = 0.06`` m by default (:data:`BODY_RADIUS`: the 0.11 m body plus 5 mm, as far
+    as PyBullet's body reaches out when it tilts onto a caster; measured: two bodies touch at
+    0.115 m between centres when both rest tilted back to back, 0.117 m while braking);
+    (c) every robot's body stays in the arena; (d) no wheel exceeds
     ``W = 12.5`` rad/s and no turn rate the testbed's cut of 3.64 rad/s, so the commands are
     executed as certified (no scaling after the certificate).
 
@@ -13,10 +16,11 @@ h: the covering disc
     radius ``b``), with ``e = (cos theta, sin theta)``. Their centres lie on the heading axis,
     so the smallest disc holding both spans their extreme points along it: from
     ``min(-b, a - D/2)`` to ``max(b, a + D/2)``, which here is the disc of radius
-    ``rho = 0.07375`` m centred ``s = 0.01875`` m ahead of the centre
+    ``rho = 0.07625`` m centred ``s = 0.01625`` m ahead of the centre
     (:func:`covering_disc`). Two robots whose covering discs do not overlap satisfy (a) and (b)
-    at once. With ``q_i = c_i + s e_i`` and ``R = 2 rho + margin`` (``margin`` 5 mm by default,
-    for the sampled-data error below and the physics' tracking error), each pair has
+    at once. With ``q_i = c_i + s e_i`` and ``R = 2 rho + margin`` (0.1575 m; ``margin`` 5 mm by
+    default, for the sampled-data error below and the physics' tracking: PyBullet's robots
+    come to rest 2-3 mm past where they were told to stop), each pair has
 
         ``h_ij = ||q_i - q_j|| - R``     (metres, not squared),
 
@@ -42,17 +46,20 @@ Why its constraint is enough for a unicycle
     which keeps ``h >= 0`` forward invariant (Nagumo; ``alpha(0) = 0``) and, where ``h < 0``,
     demands ``h' >= min(gamma |h|, kappa)``: the pair separates at the recovery speed
     ``kappa`` (0.05 m/s), then exponentially at rate ``gamma`` (5 /s), and crosses back into
-    the safe set in ``|h_0| / kappa + ln(kappa / (gamma margin)) / gamma`` at most, about
-    0.6 s from 2.5 cm inside (the deepest a default 200-robot start reaches), against 2 s
-    required. A linear class-K function does not vanish near ``h = 0`` as the reference's
-    cubic ``gamma h^3`` does (that one lets a violated pair separate at millimetres per second
-    and slows every approach far from contact). In the safe set ``z = 0`` satisfies every pair
-    and wall row (``alpha(h) >= 0``), so the QP is feasible there.
+    the true safe set (``h >= -margin``) after ``(|h_0| - kappa / gamma) / kappa +
+    ln(kappa / (gamma margin)) / gamma`` (:func:`recovery_time_bound`): 0.44 s from 2.5 cm
+    inside (the deepest a default 200-robot start, spacing 0.165 m, reaches: 0.165 - 2 s =
+    0.1325 m between covering centres), against 2 s required. That is an isolated pair's
+    figure; in a jam see "Wheel limits" below. A linear class-K function does not vanish near
+    ``h = 0`` as the reference's cubic ``gamma h^3`` does (that one lets a violated pair
+    separate at millimetres per second and slows every approach far from contact). In the
+    safe set ``z = 0`` satisfies every pair and wall row (``alpha(h) >= 0``), so the QP is
+    feasible there.
 
 Sampled data
     The inputs are held for one step ``T = 0.033`` s. Over a step ``q`` leaves the tangent line
-    by at most ``T^2 / 2 |q''|``, ``|q''| <= |v omega| + s omega^2 <= 1.0`` m/s^2 at the
-    limits: about 0.55 mm per robot, 1.1 mm per pair, against the 5 mm margin. The linear
+    by at most ``T^2 / 2 |q''|``, ``|q''| <= |v omega| + s omega^2 <= 0.95`` m/s^2 at the
+    limits: about 0.5 mm per robot, 1 mm per pair, against the 5 mm margin. The linear
     term itself is exact to first order, and ``gamma T = 0.17 < 1`` keeps the discrete
     decrease of ``h`` monotone (no overshoot through ``h = 0``).
 
@@ -63,8 +70,8 @@ Wheel limits
     exactly as certified; scaling it afterwards (as the SI pipeline must) would change ``h'``
     and void the guarantee. At the limits ``u = 0`` is still inside the box, so the limits
     never make the safe-set QP infeasible; what they bound is how fast a violated pair can
-    separate: a robot can move ``q`` at least 0.067 m/s in any direction (the rhombus of
-    ``q'`` over the box has half-axes 0.2 m/s ahead and ``2 s r_w W / L`` = 0.071 m/s
+    separate: a robot can move ``q`` at least 0.059 m/s in any direction (the rhombus of
+    ``q'`` over the box has half-axes 0.2 m/s ahead and ``2 s r_w W / L`` = 0.062 m/s
     sideways), so ``kappa = 0.05`` is reachable by each robot of an isolated pair. In a jam
     (one robot between several that are too close) the recovery rows can conflict; then
     :class:`~robotarium_sim.barriers.body_safe_certificate.BodySafeUnicycleCertificate`
@@ -79,7 +86,7 @@ Objective
 Pruning
     Over the box each robot's ``|d^T B z| <= Z max(1, 2 s / L)`` (``Z = r_w W``), so a pair
     with ``alpha(h) >= 2 Z max(1, 2 s / L)`` holds for every input: only pairs with
-    ``||q_i - q_j|| < R + 2 Z max(1, 2s/L) / gamma`` (0.2325 m at the defaults) are candidates
+    ``||q_i - q_j|| < R + 2 Z max(1, 2s/L) / gamma`` (0.2375 m at the defaults) are candidates
     (KD-tree), and the exact ``||.||_1`` test drops more; walls alike. Both use the box
     inflated by ``BOX_MARGIN``.
 
@@ -100,12 +107,17 @@ import scipy.sparse as sp
 from robotarium_sim.barriers.qp import BOX_MARGIN, candidate_pairs, inequality_matrix
 
 __all__ = [
+    "BODY_RADIUS",
     "BodySafeQP",
     "build_body_safe_qp",
     "class_k",
     "covering_disc",
     "rim_matrix",
 ]
+
+#: Default radius of the body disc the certificate keeps apart, m: the GRITSbot's 0.055 plus
+#: 5 mm for the tilt of PyBullet's body onto a caster (module docstring).
+BODY_RADIUS = 0.06
 
 
 def covering_disc(

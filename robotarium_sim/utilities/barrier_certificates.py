@@ -28,6 +28,7 @@ and inputs are never modified (the reference scales ``dxi`` in place).
 
 from __future__ import annotations
 
+from robotarium_sim.barriers.body_safe import BODY_RADIUS
 from robotarium_sim.barriers.body_safe_certificate import BodySafeUnicycleCertificate
 from robotarium_sim.barriers.certificate import (
     ProjectedUnicycleBarrierCertificate,
@@ -43,7 +44,6 @@ from robotarium_sim.constants import (
     COLLISION_DIAMETER,
     MAX_ANGULAR_VELOCITY,
     MAX_WHEEL_SPEED,
-    ROBOT_RADIUS,
     TIME_STEP,
     WHEEL_RADIUS,
 )
@@ -255,7 +255,7 @@ def create_body_safe_unicycle_certificate(
     safety_margin: float = 0.005,
     boundary_points: object | None = DEFAULT_BOUNDARY,
     boundary_margin: float | None = None,
-    body_radius: float = ROBOT_RADIUS,
+    body_radius: float = BODY_RADIUS,
     collision_offset: float = COLLISION_CHECK_OFFSET,
     collision_diameter: float = COLLISION_DIAMETER,
     wheel_radius: float = WHEEL_RADIUS,
@@ -274,8 +274,9 @@ def create_body_safe_unicycle_certificate(
     never overlap, every robot's body stays inside ``boundary_points``, and no wheel exceeds
     ``wheel_velocity_limit`` nor the turn rate ``angular_velocity_limit``: the limits are
     constraints of the QP, so the answer needs no scaling afterwards (and must not get any).
-    It certifies one disc per robot, the smallest holding its body and its collision disc
-    (radius 0.07375 m, 0.01875 m ahead at the defaults), kept ``2 radius + safety_margin``
+    It certifies one disc per robot, the smallest holding its body disc (radius
+    ``body_radius``: 0.055 m and 5 mm for the tilt of PyBullet's body) and its collision disc
+    (radius 0.07625 m, 0.01625 m ahead at the defaults), kept ``2 radius + safety_margin``
     apart with a linear class-K function, so a start or a push inside that distance is driven
     out at ``recovery_speed`` (within 2 s). With ``liveness`` a robot that stays blocked by
     others for 1 s detours 60 degrees to its right for 1.5 s (symmetric deadlocks break).
@@ -296,8 +297,8 @@ def create_body_safe_unicycle_certificate(
         How far inside the boundary the covering centres stay, m (default the covering
         radius: the body stays inside).
     body_radius, collision_offset, collision_diameter : float
-        The robot's body disc and the testbed's collision rule (points ``collision_offset``
-        ahead closer than ``collision_diameter``), m.
+        The robot's body disc (default 0.06 m, see above) and the testbed's collision rule
+        (points ``collision_offset`` ahead closer than ``collision_diameter``), m.
     wheel_radius, base_length, wheel_velocity_limit, angular_velocity_limit : float
         Drive geometry (m) and limits (rad/s); the turn limit defaults to the testbed's cut.
     liveness : bool
