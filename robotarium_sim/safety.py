@@ -59,6 +59,9 @@ class SafetyReport:
     diameter_collisions : int
         (pair, step) events with the robots' centres at most ``ROBOT_DIAMETER`` apart, the
         classic (5f4b290) simulator's collision check.
+    robot_violation_seconds : list of float, length N
+        Time each robot spent in violation, s: steps in which it was outside the arena, in a
+        colliding pair or in a touching pair, times the time step.
     """
 
     steps: int = 0
@@ -73,6 +76,7 @@ class SafetyReport:
     boundary_steps: int = 0
     worst_robot_collision_events: int = 0
     diameter_collisions: int = 0
+    robot_violation_seconds: list[float] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -113,6 +117,8 @@ class SafetyMonitor:
     number_of_robots : int
     arena : tuple of float
         ``(xmin, xmax, ymin, ymax)``.
+    time_step : float
+        Seconds per step (for ``robot_violation_seconds``).
 
     Attributes
     ----------
@@ -121,13 +127,20 @@ class SafetyMonitor:
         which robots drive onto the testbed, is not checked).
     """
 
-    def __init__(self, number_of_robots: int, arena: tuple[float, float, float, float] = ARENA):
-        self.report = SafetyReport()
+    def __init__(
+        self,
+        number_of_robots: int,
+        arena: tuple[float, float, float, float] = ARENA,
+        time_step: float = TIME_STEP,
+    ):
+        self.report = SafetyReport(robot_violation_seconds=[0.0] * number_of_robots)
         self.paused = False
         self._arena = arena
+        self._time_step = time_step
         self._outside_steps = np.zeros(number_of_robots, dtype=np.int64)
         self._collision_steps = np.zeros(number_of_robots, dtype=np.int64)
         self._collision_events = np.zeros(number_of_robots, dtype=np.int64)
+        self._violation_steps = np.zeros(number_of_robots, dtype=np.int64)
 
     def record_command(self, wheel_limit_exceeded: np.ndarray) -> None:
         """Count an actuator violation if any robot's command was over the limit, shape ``(N,)``."""
@@ -154,19 +167,29 @@ class SafetyMonitor:
         report.boundary_violations += int(outside.sum())
         report.boundary_steps += bool(outside.any())
 
+        n = poses.shape[1]
         pairs = colliding_pairs(poses)
+        violating = outside.copy()
         if len(pairs):
             report.collisions += len(pairs)
-            events = np.bincount(pairs.ravel(), minlength=poses.shape[1])
-            self._collision_steps += events > 0
+            events = np.bincount(pairs.ravel(), minlength=n)
+            colliding = events > 0
+            self._collision_steps += colliding
             self._collision_events += events
+            violating |= colliding
         report.diameter_collisions += len(
             cKDTree(poses[:2].T).query_pairs(ROBOT_DIAMETER, output_type="ndarray")
         )
+        touching = np.asarray(touching_pairs, dtype=np.int64).reshape(-1)
+        if touching.size:
+            violating |= np.bincount(touching, minlength=n) > 0
         report.body_contacts += len(touching_pairs)
         report.worst_robot_boundary_steps = int(self._outside_steps.max(initial=0))
         report.worst_robot_collision_steps = int(self._collision_steps.max(initial=0))
         report.worst_robot_collision_events = int(self._collision_events.max(initial=0))
+        if np.any(violating):
+            self._violation_steps += violating
+            report.robot_violation_seconds = (self._violation_steps * self._time_step).tolist()
 
     def record_barrier_failure(self, message: str) -> None:
         """Count a certificate that braked; keep its first few messages."""
