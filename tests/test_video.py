@@ -203,7 +203,7 @@ def test_base_placement_matches_the_backend() -> None:
         )
     finally:
         backend.close()
-    with CameraScene(Domain(), 3, (32, 20), egl=False) as scene:
+    with CameraScene(Domain(), 3, (32, 20), renderer="tiny") as scene:
         scene.place(poses[:2].T, poses[2])
         placed = scene.base_poses()
     np.testing.assert_allclose(placed, expected, atol=1e-9)
@@ -214,22 +214,22 @@ def test_base_placement_matches_the_backend() -> None:
 
 
 def test_camera_video_without_headings(tmp_path: Path, run: dict) -> None:
-    n, used = write_camera_video(
+    out = write_camera_video(
         tmp_path / "cam.mp4", run["positions"][:3], None, None, size=(160, 100), renderer="tiny"
     )
-    assert (n, used) == (3, "tiny")
+    assert (out.frames, out.renderer, out.gl) == (3, "tiny", None)
 
 
 def test_camera_video_tiny(tmp_path: Path, run: dict) -> None:
     out = tmp_path / "cam.mp4"
     p, h = run["positions"][:6], run["headings"][:6]
-    n, used = write_camera_video(out, p, h, None, size=(320, 200), renderer="tiny", every=1)
-    assert (n, used) == (6, "tiny")
+    video_info = write_camera_video(out, p, h, None, size=(320, 200), renderer="tiny", every=1)
+    assert (video_info.frames, video_info.renderer) == (6, "tiny")
     frames = read_frames(out)
     assert len(frames) == 6
     assert frames[0].shape == (200, 320, 3)
     # Robots are visible: the frame differs from the empty arena around each robot.
-    with CameraScene(Domain(), 10, (320, 200), egl=False) as scene:
+    with CameraScene(Domain(), 10, (320, 200), renderer="tiny") as scene:
         empty = scene.render(np.full((10, 2), 50.0), np.zeros(10))[..., :3].astype(int)
         with_robots = scene.render(p[0], h[0])[..., :3].astype(int)
         pixels = video.project(np.column_stack([p[0], np.full(10, 0.05)]), scene.view,
@@ -243,6 +243,11 @@ def test_camera_video_tiny(tmp_path: Path, run: dict) -> None:
     assert (np.abs(decoded - empty).max(axis=2) > 30).sum() > 100
 
 
+def no_osmesa(monkeypatch: pytest.MonkeyPatch) -> None:
+    """As on a machine without libOSMesa: the dynamic linker finds none."""
+    monkeypatch.setattr(video.osmesa, "osmesa_library", lambda: None)
+
+
 def test_egl_missing_falls_back_to_tiny_with_a_warning(
     tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -254,49 +259,73 @@ def test_egl_missing_falls_back_to_tiny_with_a_warning(
     out = tmp_path / "cam.mp4"
     p, h = run["positions"][:3], run["headings"][:3]
     with pytest.warns(RuntimeWarning, match=r"renderer='egl': EGL is not available \(the EGL"):
-        n, used = write_camera_video(out, p, h, None, size=(160, 100), renderer="egl")
-    assert (n, used) == (3, "tiny")
+        got = write_camera_video(out, p, h, None, size=(160, 100), renderer="egl")
+    assert (got.frames, got.renderer, got.gl) == (3, "tiny", None)
     assert len(read_frames(out)) == 3
 
 
-def test_no_egl_plugin_falls_back(
+def test_auto_without_osmesa_or_egl_plugin_falls_back_to_tiny(
     tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    no_osmesa(monkeypatch)
     monkeypatch.setattr(video.egl, "_egl_plugin_path", lambda: None)
     assert egl_status() == (False, "this pybullet has no eglRenderer plugin")
-    with pytest.warns(RuntimeWarning, match="renderer='auto'.*no eglRenderer plugin"):
-        n, used = write_camera_video(
+    with pytest.warns(RuntimeWarning) as caught:
+        got = write_camera_video(
             tmp_path / "cam.mp4", run["positions"][:2], run["headings"][:2], None,
             size=(160, 100), renderer="auto",
         )  # fmt: skip
-    assert (n, used) == (2, "tiny")
+    assert (got.frames, got.renderer) == (2, "tiny")
+    # One line that says why each was passed over, and what was used.
+    assert len(caught) == 1
+    message = str(caught[0].message)
+    assert "\n" not in message
+    assert message == (
+        "renderer='auto': OSMesa is not available (libOSMesa was not found; install Mesa's "
+        "libOSMesa (Debian/Ubuntu: apt-get install libosmesa6)); EGL is not available (this "
+        "pybullet has no eglRenderer plugin); using PyBullet's TinyRenderer"
+    )
 
 
-def test_tiny_renderer_asks_nothing_of_egl(
+def test_tiny_renderer_asks_nothing_of_egl_or_osmesa(
     tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     def fail() -> tuple[bool, str]:
-        raise AssertionError("renderer='tiny' must not probe EGL")
+        raise AssertionError("renderer='tiny' must not probe EGL or OSMesa")
 
     monkeypatch.setattr(video.camera, "egl_status", fail)
+    monkeypatch.setattr(video.camera, "osmesa_status", fail)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        n, used = write_camera_video(
+        got = write_camera_video(
             tmp_path / "cam.mp4", run["positions"][:2], run["headings"][:2], None,
             size=(160, 100), renderer="tiny", numbers=False,
         )  # fmt: skip
-    assert (n, used) == (2, "tiny")
+    assert (got.frames, got.renderer) == (2, "tiny")
 
 
-def test_camera_video_egl_when_available(tmp_path: Path, run: dict) -> None:
+def test_camera_video_egl_when_available(
+    tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
+) -> None:
     ok, reason = egl_status()
     if not ok:
         pytest.skip(f"EGL does not work here: {reason}")
     out = tmp_path / "cam.mp4"
-    n, used = write_camera_video(
-        out, run["positions"][:4], run["headings"][:4], None, size=(160, 100), renderer="egl"
-    )
-    assert (n, used) == (4, "egl")
+    got = write_camera_video(
+        out, run["positions"][:4], run["headings"][:4], None, size=(160, 100), renderer="egl",
+        density=paper_density(),
+    )  # fmt: skip
+    assert (got.frames, got.renderer) == (4, "egl")
+    assert got.gl is not None and got.gl["renderer"]  # what the plugin reported
     frames = read_frames(out)
     assert len(frames) == 4
     assert len(np.unique(frames[0].reshape(-1, 3), axis=0)) > 10
+    # Without OSMesa, "auto" takes EGL and says why in one warning.
+    no_osmesa(monkeypatch)
+    with pytest.warns(
+        RuntimeWarning, match=r"^renderer='auto': OSMesa is not available .*; using EGL$"
+    ):
+        got = write_camera_video(
+            out, run["positions"][:2], run["headings"][:2], None, size=(160, 100),
+        )  # fmt: skip
+    assert got.renderer == "egl"

@@ -51,8 +51,21 @@ def _egl_plugin_path() -> str | None:
     return None if spec is None or spec.origin is None else spec.origin
 
 
+def _gl_strings(output: str) -> tuple[tuple[str, str], ...]:
+    """The ``GL_VENDOR=...``, ``GL_RENDERER=...`` and ``GL_VERSION=...`` lines the plugin
+    prints as it loads, as ``(("vendor", ...), ...)``."""
+    found = {}
+    for line in output.splitlines():
+        key, sep, value = line.strip().partition("=")
+        if sep and key in ("GL_VENDOR", "GL_RENDERER", "GL_VERSION"):
+            found.setdefault(key[3:].lower(), value.strip())
+    return tuple(found.items())
+
+
 @functools.lru_cache(maxsize=8)
-def _probe_egl(env_key: tuple[tuple[str, str | None], ...]) -> tuple[bool, str]:
+def _probe_egl(
+    env_key: tuple[tuple[str, str | None], ...],
+) -> tuple[bool, str, tuple[tuple[str, str], ...]]:
     # The child must import this package even from a checkout that is not installed.
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ)
@@ -67,17 +80,18 @@ def _probe_egl(env_key: tuple[tuple[str, str | None], ...]) -> tuple[bool, str]:
             env=env,
         )
     except subprocess.TimeoutExpired:
-        return False, f"the EGL test did not finish in {EGL_PROBE_TIMEOUT:.0f} s"
+        return False, f"the EGL test did not finish in {EGL_PROBE_TIMEOUT:.0f} s", ()
     except OSError as exc:
-        return False, f"the EGL test could not start: {exc}"
+        return False, f"the EGL test could not start: {exc}", ()
     if result.returncode == 0 and _PROBE_OK in result.stdout:
-        return True, "the EGL plugin renders"
+        return True, "the EGL plugin renders", _gl_strings(result.stdout)
     lines = [line.strip() for line in (result.stdout + "\n" + result.stderr).splitlines()]
     said = [line for line in lines if line and not line.startswith("pybullet build time")]
     detail = said[-1] if said else "no message"
     return (
         False,
         f"the EGL plugin failed in a test process (exit code {result.returncode}: {detail})",
+        (),
     )
 
 
@@ -90,7 +104,21 @@ def egl_status() -> tuple[bool, str]:
     """
     if _egl_plugin_path() is None:
         return False, f"this pybullet has no {_EGL_PLUGIN_MODULE} plugin"
-    return _probe_egl(tuple((name, os.environ.get(name)) for name in _EGL_ENV))
+    ok, reason, _ = _probe_egl(_env_key())
+    return ok, reason
+
+
+def egl_info() -> dict[str, str] | None:
+    """GL vendor, renderer and version strings the EGL plugin reported in `egl_status`'s test,
+    or None when EGL does not work here."""
+    if _egl_plugin_path() is None:
+        return None
+    ok, _, info = _probe_egl(_env_key())
+    return dict(info) if ok else None
+
+
+def _env_key() -> tuple[tuple[str, str | None], ...]:
+    return tuple((name, os.environ.get(name)) for name in _EGL_ENV)
 
 
 def _egl_self_test() -> None:
@@ -98,7 +126,7 @@ def _egl_self_test() -> None:
     # Here, not at the top: the camera module uses this one.
     from robotarium_experiments.video.camera import CameraScene
 
-    scene = CameraScene(Domain(), 2, (64, 40), egl=True, quiet=False)  # let it say why
+    scene = CameraScene(Domain(), 2, (64, 40), renderer="egl", quiet=False)  # let it say why
     try:
         rgb = scene.render(np.array([[-0.5, 0.0], [0.5, 0.0]]), np.zeros(2))
     finally:
