@@ -117,13 +117,21 @@ class Plan:
             return np.random.default_rng(spec.seed)
         return np.random.default_rng([self.scenario.seed, RESPONSE_STREAM])
 
-    def video_policy(self) -> str:
-        """The policy whose run ``--video`` renders."""
+    def video_policies(self) -> list[str]:
+        """The policies whose runs ``--video`` renders one by one (top-down, camera and
+        response videos): ``outputs.video_policy`` (one name or a list), by default the
+        temporal one if compared, else the first."""
         chosen = self.scenario.outputs.video_policy
-        if chosen is not None:
-            return chosen
+        if isinstance(chosen, str):
+            return [chosen]
+        if chosen:
+            return list(chosen)
         names = self.scenario.policies.names
-        return "temporal" if "temporal" in names else names[0]
+        return ["temporal" if "temporal" in names else names[0]]
+
+    def video_policy(self) -> str:
+        """The first of `video_policies`."""
+        return self.video_policies()[0]
 
 
 def _cycle(values: list[float], n: int) -> FloatArray:

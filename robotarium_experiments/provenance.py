@@ -27,6 +27,7 @@ PACKAGES: tuple[str, ...] = (
     "pyyaml",
     "imageio",
     "imageio-ffmpeg",
+    "PyOpenGL",
 )
 
 #: The checkout this package was imported from (a git work tree in development).
@@ -106,8 +107,10 @@ def provenance(
     total: float,
     status: str,
     argv: Sequence[str] | None = None,
+    rendering: Mapping[str, Mapping[str, Any]] | None = None,
 ) -> dict[str, Any]:
-    """The provenance.json record."""
+    """The provenance.json record; ``rendering`` maps each video file to what drew it
+    (``renderer``, and ``gl``: the OpenGL vendor, renderer and version strings, or null)."""
     return {
         "scenario": scenario_name,
         "scenario_file": None if scenario_file is None else str(Path(scenario_file).resolve()),
@@ -123,6 +126,7 @@ def provenance(
         "cpu_count": os.cpu_count(),
         "packages": package_versions(),
         "git": git_revision(),
+        "rendering": {name: dict(entry) for name, entry in (rendering or {}).items()},
         "phases_s": dict(phases),
         "total_s": total,
     }

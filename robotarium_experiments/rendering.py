@@ -4,6 +4,7 @@ fatal (the run's results are on disk before this)."""
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -183,27 +184,124 @@ def _owner_times(outcome: PolicyOutcome, key: str | int) -> FloatArray:
     return outcome.targets[key]["owner"].times
 
 
-def render_videos(state: RunState, progress: Progress) -> None:
-    """The top-down and camera MP4s of the video policy's run."""
+#: What draws the videos other than the camera's: matplotlib's Agg canvas.
+AGG_RENDERER = "agg"
+
+
+def _camera_call(
+    plan: Plan, outcome: PolicyOutcome
+) -> Callable[[Path, Callable[..., Any]], dict[str, Any]]:
+    out = plan.scenario.outputs
+
+    def call(path: Path, f: Callable[..., Any]) -> dict[str, Any]:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            got = f(
+                path,
+                outcome.run.positions,
+                outcome.headings,
+                plan.settings.domain.as_tuple(),
+                fps=out.video_fps,
+                every=out.video_every,
+                renderer=out.camera_renderer,
+                density=plan.settings.density,
+                kind=outcome.kind,
+                weights=outcome.cell_weights,
+            )
+        said = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+        return {"frames": int(got.frames), "renderer": got.renderer, "gl": got.gl, "said": said}
+
+    return call
+
+
+def _compare_call(state: RunState) -> Callable[[Path, Callable[..., Any]], dict[str, Any]]:
     plan = state.plan
-    name = plan.video_policy()
-    outcome = state.outcomes.get(name)
-    if outcome is None:
-        state.notes.append(f"video skipped: policy {name!r} did not finish")
-        return
+    out = plan.scenario.outputs
+
+    def call(path: Path, f: Callable[..., Any]) -> dict[str, Any]:
+        from robotarium_experiments.video import CompareRun
+
+        runs = {
+            name: CompareRun(o.run.positions, o.headings, o.run.costs, o.kind, o.cell_weights)
+            for name, o in state.outcomes.items()
+        }
+        frames = f(
+            path,
+            runs,
+            plan.speeds,
+            plan.settings.density,
+            plan.settings.domain.as_tuple(),
+            fps=out.video_fps,
+            every=out.video_every,
+            dt=plan.dt,
+        )
+        return {"frames": int(frames), "view": "compare", "policies": list(runs)}
+
+    return call
+
+
+def render_videos(state: RunState, progress: Progress) -> None:
+    """The MP4s: per video policy its top-down, camera and (with a response section) response
+    videos, then the controllers side by side (``video_compare.mp4``) when more than one
+    finished. Each video's renderer goes into results.json, with the GL strings of an OpenGL
+    one into ``state.video_renderers`` (provenance.json); a camera renderer passed over is
+    noted in one line."""
+    plan = state.plan
     try:
         from robotarium_experiments import video
     except ImportError as error:
         state.notes.append(f"video skipped: robotarium_experiments.video unavailable ({error})")
         progress.note(state.notes[-1])
         return
+    jobs: list[tuple[str, str, str | None, Callable[[Path, Callable[..., Any]], dict[str, Any]]]]
+    jobs = []
+    for name in plan.video_policies():
+        outcome = state.outcomes.get(name)
+        if outcome is None:
+            state.notes.append(f"video skipped: policy {name!r} did not finish")
+            continue
+        jobs += _policy_jobs(state, name, outcome)
+    out = plan.scenario.outputs
+    if out.video_compare:
+        if len(state.outcomes) >= 2:
+            jobs.append(("video_compare.mp4", "write_compare_video", None, _compare_call(state)))
+        else:
+            state.notes.append("video_compare.mp4 skipped: fewer than two policies finished")
+    for filename, function, name, call in jobs:
+        render = getattr(video, function, None)
+        if render is None:
+            state.notes.append(f"{filename} skipped: video.{function} is not implemented")
+            continue
+        try:
+            with atomic_path(state.directory / filename) as tmp:
+                info = call(tmp, render)
+        except Exception as error:
+            state.failures.append(f"{filename} failed: {type(error).__name__}: {error}")
+            progress.note(state.failures[-1])
+            continue
+        for line in info.pop("said", []):
+            state.notes.append(f"{filename}: {line}")
+            progress.note(state.notes[-1])
+        gl = info.pop("gl", None)
+        info.setdefault("renderer", AGG_RENDERER)
+        state.video_renderers[filename] = {"renderer": info["renderer"], "gl": gl}
+        state.videos.append({"file": filename, "policy": name, **info})
+        progress.note(f"video: {filename} ({info['frames']} frames, {info['renderer']})")
+
+
+def _policy_jobs(
+    state: RunState, name: str, outcome: PolicyOutcome
+) -> list[tuple[str, str, str | None, Callable[[Path, Callable[..., Any]], dict[str, Any]]]]:
+    plan = state.plan
     out = plan.scenario.outputs
     domain = plan.settings.domain.as_tuple()
     positions, headings = outcome.run.positions, outcome.headings
-    jobs: list[tuple[str, str, Callable[[Path, Callable[..., Any]], dict[str, Any]]]] = [
+    jobs: list[tuple[str, str, str | None, Callable[[Path, Callable[..., Any]], dict[str, Any]]]]
+    jobs = [
         (
             f"video_topdown_{name}.mp4",
             "write_topdown_video",
+            name,
             lambda path, f: {
                 "frames": int(
                     f(
@@ -225,22 +323,8 @@ def render_videos(state: RunState, progress: Progress) -> None:
         (
             f"video_camera_{name}.mp4",
             "write_camera_video",
-            lambda path, f: dict(
-                zip(
-                    ("frames", "renderer"),
-                    f(
-                        path,
-                        positions,
-                        headings,
-                        domain,
-                        fps=out.video_fps,
-                        every=out.video_every,
-                        renderer=out.camera_renderer,
-                    ),
-                    strict=True,
-                ),
-                view="camera",
-            ),
+            name,
+            lambda path, f: {**_camera_call(plan, outcome)(path, f), "view": "camera"},
         ),
     ]
     single = outcome.responses.get("single")
@@ -248,13 +332,14 @@ def render_videos(state: RunState, progress: Progress) -> None:
     if single is not None and spec is not None:
         found = response_video_window(single.result, spec.dwell)
         if found is None:
-            state.notes.append("video_response skipped: no event was captured")
+            state.notes.append(f"video_response_{name} skipped: no event was captured")
         else:
             event, window = found
             jobs.append(
                 (
                     f"video_response_{name}.mp4",
                     "write_response_video",
+                    name,
                     lambda path, f: {
                         "frames": int(
                             f(
@@ -278,17 +363,4 @@ def render_videos(state: RunState, progress: Progress) -> None:
             )
     elif spec is not None:
         state.notes.append(f"video_response skipped: {name!r} has no single-event response run")
-    for filename, function, call in jobs:
-        render = getattr(video, function, None)
-        if render is None:
-            state.notes.append(f"{filename} skipped: video.{function} is not implemented")
-            continue
-        try:
-            with atomic_path(state.directory / filename) as tmp:
-                info = call(tmp, render)
-        except Exception as error:
-            state.failures.append(f"{filename} failed: {type(error).__name__}: {error}")
-            progress.note(state.failures[-1])
-            continue
-        state.videos.append({"file": filename, "policy": name, **info})
-        progress.note(f"video: {filename} ({info['frames']} frames)")
+    return jobs

@@ -346,6 +346,10 @@ def _response_modes(response: Any, problems: list[str]) -> list[str]:
     return list(modes)
 
 
+#: The renderers a camera video's ``renderer`` may name.
+CAMERA_RENDERERS: tuple[str, ...] = ("osmesa", "egl", "tiny")
+
+
 def check_results(data: Any) -> list[str]:
     """Problems of a parsed results.json against schema version 1 (empty when it conforms)."""
     problems: list[str] = []
@@ -483,4 +487,10 @@ def check_results(data: Any) -> list[str]:
             problems.append(f"videos[{i}]: must be an object with a 'file' path")
         elif not _is_int(item.get("frames")):
             problems.append(f"videos[{i}].frames: must be an integer")
+        elif item.get("view") == "camera" and item.get("renderer") not in CAMERA_RENDERERS:
+            problems.append(
+                f"videos[{i}].renderer: a camera video's must be one of {list(CAMERA_RENDERERS)}"
+            )
+        elif not isinstance(item.get("renderer", ""), str):
+            problems.append(f"videos[{i}].renderer: must be a string")
     return problems

@@ -38,6 +38,8 @@ class RunState:
     scored: bool = False
     figures: list[str] = field(default_factory=list)
     videos: list[dict[str, Any]] = field(default_factory=list)
+    #: Per video file: the renderer and, for OpenGL ones, the GL strings (provenance.json).
+    video_renderers: dict[str, dict[str, Any]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     failures: list[str] = field(default_factory=list)
     status: str = "complete"

@@ -145,6 +145,7 @@ def execute(
                 total=timer.total,
                 status=status,
                 argv=argv,
+                rendering=state.video_renderers,
             ),
         )
 

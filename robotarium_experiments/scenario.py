@@ -339,10 +339,11 @@ class OutputsSpec(_Model):
     video: bool = False
     trajectories: bool = True
     cost_history_points: PosInt = 1000
-    video_policy: PolicyName | None = None
+    video_policy: PolicyName | list[PolicyName] | None = None
+    video_compare: bool = True
     video_every: PosInt = 5
     video_fps: PosInt = 30
-    camera_renderer: Literal["auto", "tiny", "egl"] = "auto"
+    camera_renderer: Literal["auto", "osmesa", "egl", "tiny"] = "auto"
 
 
 class Scenario(_Model):
@@ -367,8 +368,20 @@ class Scenario(_Model):
     def _check(self) -> Scenario:
         problems: list[tuple[tuple[str | int, ...], str]] = []
         video = self.outputs.video_policy
-        if video is not None and video not in self.policies.names:
+        if isinstance(video, str) and video not in self.policies.names:
             problems.append((("outputs", "video_policy"), f"{video!r} is not in policies.names"))
+        elif isinstance(video, list):
+            if not video:
+                problems.append((("outputs", "video_policy"), "must name at least one policy"))
+            seen: set[str] = set()
+            for i, name in enumerate(video):
+                if name not in self.policies.names:
+                    problems.append(
+                        (("outputs", "video_policy", i), f"{name!r} is not in policies.names")
+                    )
+                elif name in seen:
+                    problems.append((("outputs", "video_policy", i), f"{name!r} is listed twice"))
+                seen.add(name)
         if self.backend.kind in TESTBED_BACKENDS or self.response is not None:
             xmin, xmax, ymin, ymax = ARENA
             d = self.domain

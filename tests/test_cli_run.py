@@ -312,13 +312,18 @@ def test_short_video_run_gives_mp4s_with_the_expected_frames(tmp_path: Path) -> 
     assert [v["file"] for v in data["videos"]] == [
         "video_topdown_temporal.mp4",
         "video_camera_temporal.mp4",
+        "video_compare.mp4",
     ]
     for video in data["videos"]:
         path = out / video["file"]
         assert path.read_bytes()[4:8] == b"ftyp"
         assert video["frames"] == frames
         assert imageio_ffmpeg.count_frames_and_secs(str(path))[0] == frames
-    assert data["videos"][1]["renderer"] == "tiny"
+    assert [v["renderer"] for v in data["videos"]] == ["agg", "tiny", "agg"]
+    assert data["videos"][2]["policies"] == ["lloyd", "temporal", "power"]
+    assert data["videos"][2]["policy"] is None
+    prov = json.loads((out / "provenance.json").read_text())
+    assert prov["rendering"]["video_camera_temporal.mp4"] == {"renderer": "tiny", "gl": None}
 
 
 @pytest.mark.slow

@@ -207,7 +207,11 @@ def _fake_renderer(calls: list[str], name: str):
     def render(path, *args, **kwargs):
         calls.append(name)
         Path(path).write_bytes(b"fake")
-        return (7, "tiny") if name == "write_camera_video" else 7
+        if name == "write_camera_video":
+            from robotarium_experiments.video import CameraVideo
+
+            return CameraVideo(7, "tiny")
+        return 7
 
     return render
 
@@ -233,7 +237,7 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory):
             "figure_time_distributions",
         ):
             mp.setattr(figures, name, _fake_renderer(calls, name))
-        for name in ("write_topdown_video", "write_camera_video"):
+        for name in ("write_topdown_video", "write_camera_video", "write_compare_video"):
             mp.setattr(video, name, _fake_renderer(calls, name))
         report = execute(plan, d, video=True, progress=Progress(stderr))
     return plan, d, report, stderr.getvalue()

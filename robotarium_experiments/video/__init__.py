@@ -41,6 +41,12 @@ from robotarium_experiments.video.camera import (
     project,
     write_camera_video,
 )
+from robotarium_experiments.video.compare import (
+    PANEL_SIZE,
+    CompareFrames,
+    CompareRun,
+    write_compare_video,
+)
 from robotarium_experiments.video.egl import egl_info, egl_status
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import (
@@ -88,6 +94,7 @@ __all__ = [
     "HIGHLIGHT_COLOR",
     "HIGHLIGHT_LEAD",
     "HIGHLIGHT_TAIL",
+    "PANEL_SIZE",
     "RENDERERS",
     "RENDERER_CHOICES",
     "RESPONSE_MAX_FRAMES",
@@ -97,6 +104,8 @@ __all__ = [
     "ArenaFrames",
     "CameraScene",
     "CameraVideo",
+    "CompareFrames",
+    "CompareRun",
     "GLSceneRenderer",
     "OSMesaContext",
     "OSMesaUnavailable",
@@ -123,6 +132,7 @@ __all__ = [
     "trail_indices",
     "trail_polylines",
     "write_camera_video",
+    "write_compare_video",
     "write_response_video",
     "write_topdown_video",
 ]

@@ -103,6 +103,7 @@ class ArenaFrames:
     dt : seconds per step, for the clock.
     size : (width, height) of the frames, pixels.
     label : text at the top right.
+    colorbar : draw the density's colour bar beside the arena.
     """
 
     def __init__(
@@ -117,6 +118,7 @@ class ArenaFrames:
         dt: float,
         size: tuple[int, int],
         label: str,
+        colorbar: bool = True,
     ) -> None:
         self.positions = positions
         self.headings = headings
@@ -132,7 +134,8 @@ class ArenaFrames:
         arena_axes(ax, domain)
         if density is not None:
             image = draw_density(ax, density, domain)
-            fig.colorbar(image, ax=ax, label=DENSITY_LABEL, shrink=0.85)
+            if colorbar:
+                fig.colorbar(image, ax=ax, label=DENSITY_LABEL, shrink=0.85)
         first = positions[0]
         self._trails = LineCollection([], colors=colors, linewidths=1.6, alpha=0.75, zorder=4)
         self._bodies = EllipseCollection(

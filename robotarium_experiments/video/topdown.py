@@ -69,7 +69,8 @@ class TopDownFrames(ArenaFrames):
     The cell tints are blended into the background copy with numpy (a lookup of the label grid
     per pixel); the outlines are drawn with the moving artists.
 
-    Parameters are those of `write_topdown_video` (checked there).
+    Parameters are those of `write_topdown_video` (checked there), and ``label`` (the text at
+    the top right; None: the cells' kind) and ``colorbar`` (the density's colour bar).
     """
 
     def __init__(
@@ -87,6 +88,8 @@ class TopDownFrames(ArenaFrames):
         size: tuple[int, int],
         resolution: Sequence[int],
         exact: bool,
+        label: str | None = None,
+        colorbar: bool = True,
     ) -> None:
         super().__init__(
             positions,
@@ -97,7 +100,8 @@ class TopDownFrames(ArenaFrames):
             trail_steps=trail_steps,
             dt=dt,
             size=size,
-            label=f"{KIND_NAMES[kind]} cells · arrows: heading, length ∝ max speed",
+            label=label or f"{KIND_NAMES[kind]} cells · arrows: heading, length ∝ max speed",
+            colorbar=colorbar,
         )
         self.kind = kind
         self.weights = weights
