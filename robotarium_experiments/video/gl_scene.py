@@ -268,7 +268,7 @@ class GLSceneRenderer:
         self._texture = int(gl.glGenTextures(1))
         gl.glBindTexture(gl.GL_TEXTURE_2D, self._texture)
         for name, value in (
-            (gl.GL_TEXTURE_MIN_FILTER, gl.GL_LINEAR_MIPMAP_LINEAR),
+            (gl.GL_TEXTURE_MIN_FILTER, gl.GL_LINEAR),
             (gl.GL_TEXTURE_MAG_FILTER, gl.GL_LINEAR),
             (gl.GL_TEXTURE_WRAP_S, gl.GL_CLAMP_TO_EDGE),
             (gl.GL_TEXTURE_WRAP_T, gl.GL_CLAMP_TO_EDGE),
@@ -412,7 +412,6 @@ class GLSceneRenderer:
                 gl.GL_TEXTURE_2D, 0, gl.GL_RGB8, cols, rows, 0, gl.GL_RGB, gl.GL_UNSIGNED_BYTE, data
             )
             self._texture_shape = data.shape
-        gl.glGenerateMipmap(gl.GL_TEXTURE_2D)
 
     # -- drawing ------------------------------------------------------------------------------
 
