@@ -39,6 +39,8 @@ class RunState:
     scored: bool = False
     figures: list[str] = field(default_factory=list)
     videos: list[dict[str, Any]] = field(default_factory=list)
+    #: Per video file: the renderer and, for OpenGL ones, the GL strings (provenance.json).
+    video_renderers: dict[str, dict[str, Any]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     #: Warnings found while running (a controller that did not converge), after the plan's.
     warnings: list[str] = field(default_factory=list)
