@@ -25,7 +25,7 @@ starts from, as the reference checks them. The verdict says whether both runs ag
 
     python benchmarks/compare_reference.py --reference /tmp/ref/5f4b290 \\
         /tmp/ref/5f4b290/rps/examples/go_to_point/si_go_to_point.py
-    ROBOTARIUM_REFERENCE_PYTHON=/work/venvs/ref/bin/python \\
+    ROBOTARIUM_REFERENCE_PYTHON=path/to/reference-venv/bin/python \\
         python benchmarks/compare_reference.py --all /tmp/ref/b23069e --backend pybullet kinematic
 
 Exit status 0 whatever the rows say (it is a benchmark); 2 on misuse (no reference package, a

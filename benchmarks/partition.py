@@ -1,6 +1,6 @@
 """Time MW (and Voronoi, power) cell moments on the paper's 400 x 640 grid.
 
-Run: /work/venv/bin/python benchmarks/partition.py [--repeat R] [--n 10 100 1000]
+Run: python benchmarks/partition.py [--repeat R] [--n 10 100 1000]
 
 Columns: the plain numpy baseline (all N distance images, argmin over robots, three
 np.bincount moments; images in chunks of 128 robots to bound memory, so N = 10 and 100 are

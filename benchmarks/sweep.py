@@ -1,6 +1,6 @@
 """Time the same 16-run sweep serially (in this process) and on a 2-worker local Dask cluster.
 
-Run: /work/venv/bin/python benchmarks/sweep.py [--workers 2] [--steps 400] [--grid 400 640]
+Run: python benchmarks/sweep.py [--workers 2] [--steps 400] [--grid 400 640]
 [--keep DIR]
 
 The sweep: the paper's setting (scenarios/paper.yaml) on the ideal backend at the paper's

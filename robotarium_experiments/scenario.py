@@ -23,7 +23,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from coverage_policies.domain import PAPER_RESOLUTION
-from coverage_policies.policies import PAPER_SPEED_RATIOS, PAPER_TOP_SPEED, POLICIES
+from coverage_policies.policies import PAPER_SPEED_RATIOS, PAPER_TOP_SPEED
 from coverage_policies.runs import (
     DEFAULT_MAX_STEPS,
     DEFAULT_TOLERANCE,
@@ -31,10 +31,11 @@ from coverage_policies.runs import (
     INITIAL_SPACING,
     INITIAL_WIDTH,
 )
+from robotarium_experiments.errors import ProblemsError
 from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY, TIME_STEP
 
+#: The policies a scenario may name (tests keep it in step with `POLICIES`).
 PolicyName = Literal["lloyd", "temporal", "power"]
-assert set(get_args(PolicyName)) == set(POLICIES), "keep PolicyName in step with POLICIES"
 
 #: Backends that run the emulated testbed (robot bodies, barrier certificate, safety checks).
 TESTBED_BACKENDS: tuple[str, ...] = ("pybullet", "kinematic")
@@ -47,19 +48,16 @@ Pair = Annotated[list[float], Field(min_length=2, max_length=2)]
 Matrix2 = Annotated[list[Pair], Field(min_length=2, max_length=2)]
 Pose = Annotated[list[float], Field(min_length=3, max_length=3)]
 
-_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
+#: Names of scenarios and sweeps (they name directories): letters, digits, ``._-``.
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
 
 
-class ScenarioError(ValueError):
+class ScenarioError(ProblemsError):
     """A scenario that cannot be run; ``problems`` holds one message per problem.
 
     Each message reads ``path: what is wrong``, the path dotted with list indices in
     brackets (``robots.speeds[3]: must be > 0``).
     """
-
-    def __init__(self, problems: Sequence[str]) -> None:
-        self.problems = list(problems)
-        super().__init__("\n".join(self.problems))
 
 
 class _Problems(ValueError):
@@ -413,7 +411,7 @@ class OutputsSpec(_Model):
 class Scenario(_Model):
     """A scenario file."""
 
-    name: Annotated[str, Field(pattern=_NAME_PATTERN, max_length=100)] | None = None
+    name: Annotated[str, Field(pattern=NAME_PATTERN, max_length=100)] | None = None
     description: str = ""
     seed: NonNegInt = 0
     robots: RobotsSpec = Field(default_factory=RobotsSpec)

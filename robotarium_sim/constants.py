@@ -6,8 +6,6 @@ utilities agree. DESIGN.md section 3 lists the sources.
 
 from __future__ import annotations
 
-import math
-
 #: Control period of the testbed, seconds.
 TIME_STEP = 0.033
 
@@ -38,5 +36,3 @@ COLLISION_DIAMETER = 0.135
 
 #: Stated only so that the wall-time pacing and the report can quote it.
 MAX_ROBOTS_CLASSIC = 50
-
-assert math.isclose(MAX_WHEEL_SPEED, 12.5)

@@ -358,3 +358,21 @@ def test_sigma_readings_build_the_density_and_the_targets_density() -> None:
 )
 def test_density_reading_messages(data: object, expected: str) -> None:
     assert any(expected in p for p in problems_of(data))
+
+
+def test_policy_names_of_the_schema_are_the_registered_policies() -> None:
+    from typing import get_args
+
+    from coverage_policies.policies import POLICIES
+    from robotarium_experiments.scenario import PolicyName
+
+    assert set(get_args(PolicyName)) == set(POLICIES)
+
+
+def test_scenario_and_sweep_errors_share_one_base() -> None:
+    from robotarium_experiments.errors import ProblemsError
+    from robotarium_experiments.sweep import SweepError
+
+    for error in (ScenarioError(["a: b", "c: d"]), SweepError(["a: b", "c: d"])):
+        assert isinstance(error, ProblemsError) and isinstance(error, ValueError)
+        assert error.problems == ["a: b", "c: d"] and str(error) == "a: b\nc: d"

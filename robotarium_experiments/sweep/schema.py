@@ -23,7 +23,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from robotarium_experiments.errors import ProblemsError
 from robotarium_experiments.scenario import (
+    NAME_PATTERN,
     PolicyName,
     ScenarioError,
     TargetsSpec,
@@ -34,7 +36,6 @@ from robotarium_experiments.scenario import (
     read_scenario_data,
 )
 
-_NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
 #: The scenario field the seeds go into by default: the seed of the initial poses alone, so
 #: the targets stay the same across seeds.
 DEFAULT_SEED_FIELD = "robots.initial.seed"
@@ -42,12 +43,8 @@ DEFAULT_SEED_FIELD = "robots.initial.seed"
 TASK_OUTPUTS = {"outputs.figures": False, "outputs.video": False}
 
 
-class SweepError(ValueError):
+class SweepError(ProblemsError):
     """A sweep file that cannot be run; ``problems`` holds one message per problem."""
-
-    def __init__(self, problems: list[str]) -> None:
-        self.problems = list(problems)
-        super().__init__("\n".join(self.problems))
 
 
 class SweepSpec(BaseModel):
@@ -55,7 +52,7 @@ class SweepSpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
-    name: Annotated[str, Field(pattern=_NAME_PATTERN, max_length=100)] | None = None
+    name: Annotated[str, Field(pattern=NAME_PATTERN, max_length=100)] | None = None
     description: str = ""
     base: str
     fixed: dict[str, Any] = Field(default_factory=dict)
