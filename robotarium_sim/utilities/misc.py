@@ -16,10 +16,13 @@ Differences from the classic reference, all deliberate:
 
 * ``generate_initial_conditions`` draws from a :class:`numpy.random.Generator` (``rng``), places
   robots on a grid centred on the origin, and succeeds for every ``N`` that fits on that grid
-  (the reference needs a spare cell and cannot be seeded).
-* ``at_position`` works (the reference raises ``NameError``).
+  (the classic reference needs a spare cell and cannot be seeded; v1.0.0 replaced the grid by
+  rejection sampling at ``spacing``).
+* ``at_position`` works (the classic reference raises ``NameError``; v1.0.0 fixed it).
 * ``determine_marker_size`` / ``determine_font_size`` convert metres to points from the axes'
-  actual size, limits and the figure's dpi.
+  actual size, limits and the figure's dpi, and read the axes as ``axes`` (classic) or
+  ``_axes_handle`` (V2.0.0).
+* ``rotation_matrix`` accepts any array-like or scalar (the reference needs an array).
 * Bad arguments raise ``ValueError`` / ``TypeError`` naming the argument instead of ``assert``.
 """
 
