@@ -9,6 +9,13 @@ reference divides by a zero angle ``alpha`` (robot heading straight at the goal 
 takes the polar angle as 0 when the robot sits exactly on the goal position; the hybrid pose
 controller's hysteresis flag is an optional argument updated in place instead of a mutable default.
 Bad arguments raise ``ValueError`` / ``TypeError`` naming the argument instead of ``assert``.
+
+The V2.0.0-only controllers (``create_uni_position_controller``, ``create_pose_controller_clf``,
+``create_pose_controller_hybrid`` and the parking variants) are here too, with V2.0.0's
+signatures, defaults and behaviour (checked against the reference by
+``tests/test_reference_compat.py``); :mod:`robotarium_sim.v2.utilities.controllers` is the V2.0.0
+module. The star import also gives the mappings of :mod:`.transformations` and ``np``, as the
+reference's does.
 """
 
 from __future__ import annotations

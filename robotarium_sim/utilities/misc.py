@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import numbers
 import random
+from collections.abc import Callable
 from datetime import datetime
 from typing import Any
 
@@ -59,6 +60,9 @@ __all__ = [
 ]
 
 RngLike = int | np.random.Generator | None
+
+#: ``check(states, goals) -> (done, idxs)`` of :func:`create_at_pose` / :func:`create_at_position`.
+GoalCheck = Callable[[np.ndarray, np.ndarray], tuple[bool, np.ndarray]]
 
 #: Distance-sensor mounting ``(x, y, heading)`` in the robot frame, one column per sensor, shape
 #: ``(3, 7)``; used by :func:`calculate_global_distance_points` when the instance has none.
@@ -517,7 +521,7 @@ def generate_initial_poses(
     return np.array([slots[i] for i in chosen], dtype=float).reshape(n, 3).T.copy()
 
 
-def create_at_pose(position_error: float = 0.05, rotation_error: float = 0.2) -> Any:
+def create_at_pose(position_error: float = 0.05, rotation_error: float = 0.2) -> GoalCheck:
     """A check of which robots are at their goal poses (V2.0.0).
 
     Parameters
@@ -547,7 +551,7 @@ def create_at_pose(position_error: float = 0.05, rotation_error: float = 0.2) ->
     return check_at_pose
 
 
-def create_at_position(position_error: float = 0.05) -> Any:
+def create_at_position(position_error: float = 0.05) -> GoalCheck:
     """A check of which robots are at their goal positions, heading ignored (V2.0.0).
 
     Parameters
