@@ -2,8 +2,11 @@
 
 The rps API keeps certificates and the simulator apart (a certificate is a plain function of
 ``(dxi, x)``), yet the testbed must count a failed QP in its report. A certificate reports the
-event here; the :class:`~robotarium_sim.robotarium.Robotarium` created most recently in this
-process listens. Counts live on that instance, never in this module.
+event here, and the :class:`~robotarium_sim.robotarium.Robotarium` that last handed out its
+poses (`get_poses`) listens: a script calls its certificate between ``get_poses()`` and
+``step()``, so with two simulators in one process each failure is counted by the one being
+stepped (until the first ``get_poses``, by the one created last). Counts live on that
+instance, never in this module.
 """
 
 from __future__ import annotations

@@ -174,6 +174,8 @@ class Robotarium:
         if self._poses_read:
             raise RuntimeError(self._POSES_TWICE)
         self._poses_read = True
+        # The certificates a script calls now, before this step, are this testbed's.
+        events.set_listener(self._monitor.record_barrier_failure)
         return self.poses.copy()
 
     def set_velocities(self, ids: Sequence[int] | np.ndarray, velocities: np.ndarray) -> None:

@@ -165,6 +165,21 @@ def test_barrier_failures_reach_the_newest_instance() -> None:
     assert older.safety_report.barrier_failures == 0
 
 
+def test_two_simulators_in_one_process_count_their_own_barrier_failures() -> None:
+    first, second = kinematic(ROW), kinematic(ROW)
+    for _ in range(3):  # a certificate runs between get_poses() and step()
+        first.get_poses()
+        events.report_barrier_failure("first's QP")
+        first.step()
+        second.get_poses()
+        second.step()
+    second.get_poses()
+    events.report_barrier_failure("second's QP")
+    second.step()
+    assert first.safety_report.barrier_failure_messages == ["first's QP"] * 3
+    assert second.safety_report.barrier_failure_messages == ["second's QP"]
+
+
 def test_call_at_scripts_end_prints_the_report(capsys: pytest.CaptureFixture[str]) -> None:
     robotarium = kinematic(ROW)
     for _ in range(31):
