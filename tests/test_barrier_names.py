@@ -779,7 +779,7 @@ def test_scripts_using_every_name_run_through_the_console_command(script: str) -
 REFERENCE = {c: Path(f"/tmp/ref/{c}") for c in ("5f4b290", "8f00bdc", "b23069e")}
 
 #: Names whose certificates take obstacle points (the reference's with-boundary
-#: differential-drive version mishandles them; not compared).
+#: differential-drive version raises for any; not compared).
 WITH_OBSTACLES = {
     "create_unicycle_differential_drive_barrier_certificate",
     "create_uni_barrier_certificate_with_boundary",

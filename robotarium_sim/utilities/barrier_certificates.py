@@ -75,8 +75,8 @@ Deliberate differences from the reference (all names)
     * Every answer is a float ``numpy.ndarray`` (2, N): the reference returns ``np.matrix``
       from ``create_unicycle_differential_drive_barrier_certificate``.
     * The differential-drive certificate with boundary certifies obstacle points as the one
-      without boundary does; the reference's version computes them from the wrong variables
-      and fails for more than two obstacle points.
+      without boundary does; the reference's version computes their rows from the wrong
+      variables and raises ``ValueError`` for any non-empty ``obstacles``.
     * Classic 5f4b290's ``create_robust_barriers`` prints the quadprog time on every call;
       v1.0.0 does not, nor do we. v1.0.0's
       ``create_unicycle_differential_drive_barrier_certificate`` calls quadprog without
