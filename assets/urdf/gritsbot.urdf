@@ -20,7 +20,9 @@
     wheels  spheres of radius 0.016 m whose ground contacts are 0.105 m apart (BASE_LENGTH);
             their inertia stands for the motor and gearbox seen at the wheel, which also keeps
             the wheel-to-body mass ratio kind to the solver
-  Friction and collision filtering (wheels touch only the ground) are also set by the backend.
+  Friction and collision filtering (wheels touch only the ground) are also set by the backend,
+  and so is a damping torque on the body's pitch and roll rates that stands for the casters'
+  resistance (without it the hanging body rocks on its wheels for seconds after a stop).
 -->
 <robot name="gritsbot">
   <material name="body_grey">

@@ -3,13 +3,32 @@
 Tuning, measured against :class:`~robotarium_sim.backends.kinematic.KinematicBackend` (the
 exact unicycle) and on this project's 2-core machine:
 
-- 2 substeps of 16.5 ms and 10 solver iterations track the unicycle to well under 1 % in
+- 2 substeps of 16.5 ms and 20 solver iterations track the unicycle to well under 1 % in
   distance and turn rate; the cost of a step is almost all per substep (solver iterations are
-  cheap here because each robot has few contact rows), about 12 ms for 200 robots.
+  cheap here because each robot has few contact rows).
+- The solver always runs all its iterations (``solverResidualThreshold`` 0). Bullet's default
+  stops once the residual is below 1e-7, which a wheel creeping at 1e-4 rad/s against a zero
+  command already satisfies: robots at rest then turned by 1e-4 rad in 10 s (headings off the
+  world axes, where the friction pyramid is not aligned with the wheels).
+- The wheels roll on a sphere of radius 1e7 m instead of a plane (the plane stays for bodies
+  and casters). Bullet keeps up to four old contact points per wheel on a plane; on a rolling
+  sphere they sit off its bottom and, when a wheel reverses, hit the ground and throw the
+  robot up by tens of micrometres, past the contact threshold (Bullet scales it by the shape,
+  16 um for this wheel): the robot then fell 2.6 mm through the ground for one substep and the
+  recovery shifted its pose by tens of micrometres. Sphere-sphere contacts are made afresh
+  every substep (one point, no stale ones); the sphere's surface is 0.2 um below a plane at
+  the arena's corners.
+- The body hangs between its wheels like a pendulum (see the URDF); unchecked, its rocking
+  after a stop rolls the robot to and fro by a millimetre for many seconds. A damping torque
+  against the body's pitch and roll rates (``tilt_damping``) stands for the casters and
+  settles it within about a second; it leaves yaw and the wheels alone.
 - A 1 mm contact-breaking threshold (Bullet's default is 20 mm, more than the wheel radius)
-  drops stale points of a rolling wheel's contact manifold; stale points act like a brake.
+  drops stale points of the bodies' and casters' manifolds on the plane.
 - Pyramid friction instead of the friction cone: cheaper, no measurable loss here.
-- Wheels touch only the ground (collision groups); bodies touch the ground and each other.
+- Wheels touch only their ground sphere; bodies and casters touch the plane and each other.
+
+Measured at rest for 10 s (303 steps, headings 0, pi, -2, 1): poses move by 2e-8 m and 2e-8
+rad; 1 s after a stop from 0.2 m/s, by 5e-7 m over the next 10 s.
 """
 
 from __future__ import annotations
@@ -33,8 +52,11 @@ from robotarium_sim.model import gritsbot_urdf
 
 #: Physics substeps per control step (0.033 s / 2 = 16.5 ms each).
 DEFAULT_SUBSTEPS = 2
-#: Constraint-solver iterations per substep.
-DEFAULT_SOLVER_ITERATIONS = 10
+#: Constraint-solver iterations per substep (all of them are run; see the module notes).
+DEFAULT_SOLVER_ITERATIONS = 20
+#: Damping of the body's pitch and roll rates, N m s/rad: about critical for the rocking of the
+#: hanging body on its wheels (some 10 rad/s), far inside the explicit-step stability bound.
+DEFAULT_TILT_DAMPING = 0.005
 #: Bound on each wheel motor's torque, N m: about 6 N at the ground, more than friction allows,
 #: so wheel speed changes take a few milliseconds.
 DEFAULT_MOTOR_TORQUE = 0.1
@@ -45,6 +67,7 @@ GROUND_FRICTION = 1.0
 #: Engine settings besides time step and iterations; see the module notes.
 ENGINE_PARAMETERS: dict[str, float] = {
     "contactBreakingThreshold": 0.001,
+    "solverResidualThreshold": 0.0,
     "enableConeFriction": 0,
     "deterministicOverlappingPairs": 1,
 }
@@ -55,9 +78,16 @@ URDF_FLAGS = (
 )
 #: Joint names of the wheels in the URDF, left first.
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
+#: Radius of the sphere the wheels roll on, m (see the module notes).
+WHEEL_GROUND_RADIUS = 1.0e7
+#: How deep a wheel sinks into its ground at rest, m; robots are placed there, so that their
+#: first contact exists from the first substep (a sphere touching at exactly zero distance
+#: makes none, and the robot would fall 2.6 mm before it lands).
+REST_PENETRATION = 1.0e-5
 
-# Collision groups: wheels touch only the ground; bodies and casters touch the ground and bodies.
-_GROUND, _WHEEL, _BODY = 1, 2, 4
+# Collision groups: wheels touch only their ground sphere; bodies and casters touch the plane
+# and other bodies.
+_GROUND, _WHEEL, _BODY, _WHEEL_GROUND = 1, 2, 4, 8
 # Centres closer than this are asked about contact; a body tilted onto a caster reaches a little
 # beyond its radius.
 _CANDIDATE_DISTANCE = ROBOT_DIAMETER + 0.02
@@ -90,12 +120,15 @@ class PyBulletBackend:
         Constraint-solver iterations per physics step.
     motor_torque : float
         Bound on each wheel motor's torque, N m.
+    tilt_damping : float
+        Damping of each body's pitch and roll rates, N m s/rad (0 turns it off: the body then
+        rocks on its wheels after every stop).
     gui : bool
         Open PyBullet's viewer. Falls back to ``DIRECT`` with a warning when no display exists.
 
     Attributes
     ----------
-    number_of_robots, time_step, substeps, solver_iterations, motor_torque
+    number_of_robots, time_step, substeps, solver_iterations, motor_torque, tilt_damping
         As given.
     gui : bool
         Whether the viewer really opened.
@@ -109,6 +142,7 @@ class PyBulletBackend:
         substeps: int = DEFAULT_SUBSTEPS,
         solver_iterations: int = DEFAULT_SOLVER_ITERATIONS,
         motor_torque: float = DEFAULT_MOTOR_TORQUE,
+        tilt_damping: float = DEFAULT_TILT_DAMPING,
         gui: bool = False,
     ) -> None:
         self._client: int | None = None
@@ -124,12 +158,15 @@ class PyBulletBackend:
             )
         if not (math.isfinite(motor_torque) and motor_torque > 0):
             raise ValueError(f"motor_torque must be positive, got {motor_torque}")
+        if not (math.isfinite(tilt_damping) and tilt_damping >= 0):
+            raise ValueError(f"tilt_damping must be zero or positive, got {tilt_damping}")
 
         self.number_of_robots: int = poses.shape[1]
         self.time_step: float = float(time_step)
         self.substeps: int = int(substeps)
         self.solver_iterations: int = int(solver_iterations)
         self.motor_torque: float = float(motor_torque)
+        self.tilt_damping: float = float(tilt_damping)
         self.gui: bool = False
 
         self._client = self._connect(gui)
@@ -157,6 +194,7 @@ class PyBulletBackend:
         if self.gui:
             pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
         self._ground = self._make_ground(cid)
+        self._wheel_ground = self._make_wheel_ground(cid)
         self._robots = self._load_robots(cid, poses)
         first = self._robots[0]
         names = [
@@ -167,7 +205,7 @@ class PyBulletBackend:
         for body in self._robots:
             for joint in self._joints:
                 pybullet.setCollisionFilterGroupMask(
-                    body, joint, _WHEEL, _GROUND, physicsClientId=cid
+                    body, joint, _WHEEL, _WHEEL_GROUND, physicsClientId=cid
                 )
         # PyBullet reports a base at its centre of mass; this is where that sits in the base
         # link's frame, whose origin is the pose point (all robots share the model).
@@ -230,8 +268,32 @@ class PyBulletBackend:
             restitution=0.0,
             physicsClientId=cid,
         )
+        pybullet.setCollisionFilterGroupMask(ground, -1, _GROUND, _BODY, physicsClientId=cid)
+        return ground
+
+    @staticmethod
+    def _make_wheel_ground(cid: int) -> int:
+        """The sphere the wheels roll on, its top at z = 0 (see the module notes)."""
+        shape = pybullet.createCollisionShape(
+            pybullet.GEOM_SPHERE, radius=WHEEL_GROUND_RADIUS, physicsClientId=cid
+        )
+        ground = pybullet.createMultiBody(
+            baseMass=0.0,
+            baseCollisionShapeIndex=shape,
+            basePosition=[0.0, 0.0, -WHEEL_GROUND_RADIUS],
+            physicsClientId=cid,
+        )
+        pybullet.changeDynamics(
+            ground,
+            -1,
+            lateralFriction=GROUND_FRICTION,
+            rollingFriction=0.0,
+            spinningFriction=0.0,
+            restitution=0.0,
+            physicsClientId=cid,
+        )
         pybullet.setCollisionFilterGroupMask(
-            ground, -1, _GROUND, _WHEEL | _BODY, physicsClientId=cid
+            ground, -1, _WHEEL_GROUND, _WHEEL, physicsClientId=cid
         )
         return ground
 
@@ -242,7 +304,7 @@ class PyBulletBackend:
         for x, y, theta in poses.T.tolist():
             body = pybullet.loadURDF(
                 urdf,
-                basePosition=[x, y, WHEEL_RADIUS],
+                basePosition=[x, y, WHEEL_RADIUS - REST_PENETRATION],
                 baseOrientation=pybullet.getQuaternionFromEuler([0.0, 0.0, theta]),
                 flags=URDF_FLAGS,
                 physicsClientId=cid,
@@ -291,8 +353,22 @@ class PyBulletBackend:
         self._apply(speeds)
         cid = self._client
         for _ in range(self.substeps):
+            if self.tilt_damping:
+                self._damp_tilt()
             pybullet.stepSimulation(physicsClientId=cid)
         self._poses = None
+
+    def _damp_tilt(self) -> None:
+        """Torque against each body's pitch and roll rates for the next substep (PyBullet
+        clears external torques after every substep)."""
+        cid, c = self._client, self.tilt_damping
+        velocity, torque = pybullet.getBaseVelocity, pybullet.applyExternalTorque
+        frame = pybullet.WORLD_FRAME
+        for body in self._robots:
+            # The horizontal part of the angular velocity is the tilt rate for a body that is
+            # nearly level; its vertical part (the turn) is the wheels' business.
+            wx, wy, _ = velocity(body, physicsClientId=cid)[1]
+            torque(body, -1, (-c * wx, -c * wy, 0.0), frame, physicsClientId=cid)
 
     def poses(self) -> np.ndarray:
         """Poses ``(3, N)`` ``[x; y; theta]`` read from the bodies, theta in ``(-pi, pi]``."""
