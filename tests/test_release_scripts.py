@@ -52,8 +52,10 @@ Errors:
 \t Simulation had 14 time steps where robots were outside boundaries.
 
 Please fix the noted errors in your simulation; otherwise, your experiment will be rejected.
-\t Simulation had 30 robot-pair contact(s) between bodies in the physics engine.
+\t Simulation had 60 robot-pair contact(s) between bodies in the physics engine.
 """
+# The GTernal's body sits 0.01 m ahead of its axle, so the facing pair (2, 3), 0.12 m apart
+# centre to centre, touches too: two touching pairs a step, where GRITSbots have one.
 
 
 def run(
