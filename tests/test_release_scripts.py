@@ -83,7 +83,8 @@ def test_release_flag_overrides_the_rule(capsys: pytest.CaptureFixture[str]) -> 
 def test_v1_script_prints_the_v1_report(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, "v1_counts.py", *KINEMATIC)
     assert code == 0
-    assert out == "leds: [[255.0, 0.0, 0.0], [0.0, 255.0, 0.0]] spare: (3, 2)\n" + V1_REPORT
+    leds = "leds: [[255.0, 0.0, 0.0], [0.0, 255.0, 0.0]] spare: (3, 2) distances: (7, 6)\n"
+    assert out == leds + V1_REPORT
 
 
 def test_v2_script_prints_v2s_report(capsys: pytest.CaptureFixture[str]) -> None:
@@ -115,6 +116,7 @@ def test_v2_script_reads_every_constant_and_the_figure(
         "GYRO_NOISE_STDS": "[0.001663, 0.001216, 0.002372]",
         "MAGNETOMETER_NOISE_STDS": "[3.275843, 2.365798, 5.232685]",
         "abc:": "True colormap: tab20",
+        "front": "reading: True (2, 7, 2)",
         "figure": "inches: [8.25, 5.25]",
     }  # fmt: skip
     for name, value in expected.items():

@@ -1,5 +1,6 @@
-"""v1.0.0 (8f00bdc) form of classic_counts.py: the same robots and steps, LEDs set, as only
-v1.0.0 of the classic API can."""
+"""v1.0.0 (8f00bdc) form of classic_counts.py: the same robots and steps, with what only
+v1.0.0 of the classic API has: LEDs, distance sensors, an obstacle (v1's layout
+``[[x1, x2], [y1, y2]]``, a wall far from every robot, so the counts are unchanged)."""
 
 import numpy as np
 import rps.robotarium as robotarium
@@ -9,8 +10,14 @@ poses = np.array(
     np.asmatrix("1.55 1.55 0 0.12 0 -1; 0 0.5 0 0 0.1 0.5; 0 0 0 3.141592653589793 0 0")
 )
 spare = generate_initial_conditions(2)
+wall = np.array([[[-1.5, -1.5], [-0.9, 0.9]]])
 r = robotarium.Robotarium(
-    number_of_robots=6, show_figure=False, sim_in_real_time=True, initial_conditions=poses
+    number_of_robots=6,
+    show_figure=False,
+    sim_in_real_time=True,
+    initial_conditions=poses,
+    use_distance_sensors=True,
+    obstacles=wall,
 )
 r.set_leds(np.arange(2), np.array([[255, 0], [0, 255], [0, 0]]))
 for k in range(30):
@@ -22,5 +29,7 @@ for k in range(30):
     r.set_velocities(np.arange(6), dxu)
     r.step()
 x = r.get_poses()
-print("leds:", r.leds[:, :2].T.tolist(), "spare:", spare.shape)
+print(
+    "leds:", r.leds[:, :2].T.tolist(), "spare:", spare.shape, "distances:", r.get_distances().shape
+)
 r.call_at_scripts_end()

@@ -1,4 +1,6 @@
-"""V2.0.0 form: print every class constant scripts read, the figure's handles and colours."""
+"""V2.0.0 form: print every class constant scripts read, the figure's handles and colours,
+and what robot 0's front sensor reads of a wall 0.25 m ahead (V2's obstacle layout
+``[[x1, y1], [x2, y2]]``; the median of ten readings, robust to dropouts and outliers)."""
 
 import sys
 
@@ -14,9 +16,11 @@ r = robotarium.Robotarium(
     skip_initialization=True,
     show_arena_boundaries=True,
     show_robot_patches=True,
-    show_distance_endpoints=False,
-    show_distance_rays=False,
+    show_distance_endpoints=True,
+    show_distance_rays=True,
     show_obstacles=True,
+    use_distance_sensors=True,
+    obstacles=np.array([[[0.3, -0.5], [0.3, 0.5]]]),
 )
 names = [
     "TIME_STEP", "MAX_LINEAR_VELOCITY", "ROBOT_DIAMETER", "WHEEL_RADIUS", "BASE_LENGTH",
@@ -36,7 +40,11 @@ for name in arrays:
     print(name, np.round(getattr(r, name), 7).ravel().tolist())
 print("abc:", isinstance(r, ARobotarium), "colormap:", r.robot_colormap().name)
 r._axes_handle.text(0, 0, "hello", fontsize=12)
-x = r.get_poses()
-r.step()
+front = []
+for _ in range(10):
+    x = r.get_poses()
+    r.step()
+    front.append(r.get_distances()[3, 0])
+print("front reading:", abs(np.nanmedian(front) - 0.25) < 0.02, r.get_distance_endpoints().shape)
 r._fig.savefig(sys.argv[1])
 print("figure inches:", [round(float(v), 3) for v in r._fig.get_size_inches()])
