@@ -253,6 +253,16 @@ class Robotarium:
         """
         return self._sensors.distance_end_points()
 
+    @property
+    def distance_end_points(self) -> np.ndarray:
+        """v1.0.0's attribute behind :meth:`transform_distance_readings`, ``(2, 7 N)``; like
+        v1.0.0, it exists only with the distance sensors on (AttributeError otherwise)."""
+        if not self._sensors.enabled:
+            raise AttributeError(
+                "distance_end_points exists only with use_distance_sensors=True, as in v1.0.0"
+            )
+        return self._sensors.distance_end_points()
+
     def get_encoders(self) -> np.ndarray:
         """Wheel encoder counts since the start, int32 ``(2, N)`` ``[left; right]``."""
         return self._sensors.encoders.counts()

@@ -326,6 +326,7 @@ def test_v1_readings_are_fractions_of_the_range_and_end_points_are_metres() -> N
     reading = robotarium.get_distances()[FRONT, 0]
     ends = robotarium.transform_distance_readings()
     assert ends.shape == (2, 7)
+    np.testing.assert_array_equal(robotarium.distance_end_points, ends)
     if reading >= 0:
         assert reading == pytest.approx(0.6 / 1.2, abs=3 * 0.03 * 0.5 + 1e-9)
         np.testing.assert_allclose(ends[:, FRONT], [0.05 + 1.2 * reading, 0.0], atol=1e-12)
@@ -376,6 +377,7 @@ def test_sensors_off(model: str, initial: float) -> None:
         robotarium.get_distance_endpoints()
     with pytest.raises(RuntimeError, match="use_distance_sensors=True"):
         robotarium.transform_distance_readings()
+    assert not hasattr(robotarium, "distance_end_points")  # as v1.0.0 with the sensors off
     with pytest.raises(TypeError, match="use_distance_sensors"):
         make(np.zeros((3, 1)), use_distance_sensors="yes")
 
