@@ -66,9 +66,9 @@ WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
 
 # Collision groups: wheels touch only the ground; bodies and casters touch the ground and bodies.
 _GROUND, _WHEEL, _BODY = 1, 2, 4
-# Obstacles touch bodies only. A ray's own group is Bullet's default (1), which an object's mask
-# must contain for the ray to see it.
-_OBSTACLE = 8
+# Obstacles touch bodies only (a bit of their own, clear of the ground groups). A ray's own
+# group is Bullet's default (1), which an object's mask must contain for the ray to see it.
+_OBSTACLE = 16
 _RAY_GROUP = 1
 # Pose points closer than this plus twice the collider offset are asked about contact; a body
 # tilted onto a caster reaches a little beyond its radius.
