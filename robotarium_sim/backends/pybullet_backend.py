@@ -96,8 +96,8 @@ REST_PENETRATION = 1.0e-5
 # Collision groups: wheels touch only their ground sphere; bodies and casters touch the plane
 # and other bodies.
 _GROUND, _WHEEL, _BODY, _WHEEL_GROUND = 1, 2, 4, 8
-# Obstacles touch bodies only. A ray's own group is Bullet's default (1), which an object's mask
-# must contain for the ray to see it.
+# Obstacles touch bodies only (a bit of their own, clear of the ground groups). A ray's own
+# group is Bullet's default (1), which an object's mask must contain for the ray to see it.
 _OBSTACLE = 16
 _RAY_GROUP = 1
 # Pose points closer than this plus twice the collider offset are asked about contact; a body
@@ -319,9 +319,7 @@ class PyBulletBackend:
             restitution=0.0,
             physicsClientId=cid,
         )
-        pybullet.setCollisionFilterGroupMask(
-            ground, -1, _WHEEL_GROUND, _WHEEL, physicsClientId=cid
-        )
+        pybullet.setCollisionFilterGroupMask(ground, -1, _WHEEL_GROUND, _WHEEL, physicsClientId=cid)
         return ground
 
     @staticmethod
