@@ -255,7 +255,7 @@ def test_misuse_exits_with_2(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert compare_reference.main(["x.py"]) == 2
 
 
-REFERENCE = Path(os.environ.get("ROBOTARIUM_REFERENCE_TREE", "/tmp/ref/8f00bdc"))
+REFERENCE = Path("/tmp/ref/8f00bdc")  # v1.0.0, where the project's setup unpacks it
 REFERENCE_PYTHON = os.environ.get("ROBOTARIUM_REFERENCE_PYTHON", "/work/venvs/ref/bin/python")
 
 
@@ -265,15 +265,20 @@ REFERENCE_PYTHON = os.environ.get("ROBOTARIUM_REFERENCE_PYTHON", "/work/venvs/re
     reason="the reference simulator or its interpreter is not installed",
 )
 def test_a_real_example_against_the_reference(tmp_path: Path) -> None:
-    """consensus.py of the reference: it ends after its 1000 steps on both, from one start."""
+    """consensus.py of v1.0.0 (1000 steps, no collision there): the same on ours from one start.
+
+    Measured: final poses 0.011 m apart on the kinematic backend, closest 0.159 / 0.161 m.
+    """
     out = tmp_path / "rows.json"
     script = REFERENCE / "rps" / "examples" / "consensus" / "consensus.py"
     argv = ["--reference", str(REFERENCE), "--reference-python", REFERENCE_PYTHON]
     argv += ["--backend", "kinematic", "--json", str(out), str(script)]
     assert compare_reference.main(argv) == 0
     (row,) = json.loads(out.read_text())
-    assert row["steps"][0] == 1000
-    assert row["ended"][0] == "yes"
-    assert row["own_reference"]["collisions"] is not None
-    if row["ended"][1] == "yes":
-        assert row["start_error"] == pytest.approx(0.0, abs=1e-9)
+    assert row["steps"] == [1000, 1000]
+    assert row["ended"] == ["yes", "yes"]
+    assert row["collisions"] == [0, 0]
+    assert row["own_reference"]["collisions"] == 0
+    assert row["start_error"] == pytest.approx(0.0, abs=1e-9)
+    assert row["final_position_error"] < 0.05
+    assert row["verdict"] == "same"
