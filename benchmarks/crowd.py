@@ -153,7 +153,8 @@ def run(name: str, n: int, periods: int, backend: str, seed: int) -> Outcome:
         step = si_pipeline(dense_pairwise_barrier())
     else:
         raise ValueError(f"unknown pipeline {name!r}")
-    rng = np.random.default_rng(seed)
+    # Its own stream: past 104 robots the start is drawn from the same lattice as the goals.
+    rng = np.random.default_rng([seed, 1])
     robotarium = Robotarium(
         n, show_figure=False, sim_in_real_time=False, backend=backend, seed=seed
     )

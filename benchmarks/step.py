@@ -187,7 +187,7 @@ def time_crowd(n: int, pipeline: str, steps: int) -> tuple[float, float, float]:
     """Median and p95 ms per certificate call, and median ms per full step, hard case."""
     from crowd import body_safe_pipeline, goal_points, si_pipeline
 
-    rng = np.random.default_rng(0)
+    rng = np.random.default_rng([0, 1])  # not the start's stream (the same lattice past 104)
     robotarium = Robotarium(n, show_figure=False, sim_in_real_time=False, seed=0)
     goals = goal_points(n, rng)
     if pipeline == "body_safe":

@@ -379,25 +379,32 @@ def build_body_safe_qp(
     )
 
 
-def relaxed_problem(built: BodySafeQP, rows: np.ndarray, weight: float) -> qpsolvers.Problem:
+def relaxed_problem(built: BodySafeQP, rows: np.ndarray, penalty: float) -> qpsolvers.Problem:
     """``built``'s QP with a slack on each of ``rows`` (the violated pair and wall rows).
 
     Row ``k`` of ``rows`` becomes ``G_k u - sigma_k <= h_k`` with ``0 <= sigma_k <= 1`` m/s and
-    ``weight sigma_k^2`` in the objective. ``u = 0`` with ``sigma_k = max(0, -h_k)`` satisfies
-    every row (the others have ``h >= 0`` or are the turn rows), so this QP is always feasible:
-    safe pairs stay certified, violated ones separate as fast as the jam allows.
+    ``penalty sigma_k + sigma_k^2`` in the objective (variables ``[u; sigma]``).
+
+    * Always feasible: ``u = 0`` with ``sigma_k = max(0, -h_k)`` satisfies every row (the others
+      have ``h >= 0`` or are the turn rows), so safe pairs and walls stay certified and the
+      violated ones separate as fast as the jam allows.
+    * Exact: the linear term is an exact penalty. At the answer ``sigma_k > 0`` only where the
+      row's multiplier exceeds ``penalty``; when the strict QP is feasible with multipliers
+      below it (they are of the order of the change of the command over the row's coefficient
+      norm, about 1 here, against a penalty of 100), every slack is 0 and the answer is the
+      strict QP's. So this QP is solved instead of first proving the strict one infeasible.
     """
     problem = built.problem
     if problem.G is None or problem.h is None:
         raise ValueError("built has no rows to relax")
-    m, n = problem.G.shape
+    m = problem.G.shape[0]
     extra = rows.size
     slack = sp.csc_matrix(
         (-np.ones(extra), (rows, np.arange(extra))), shape=(m, extra), dtype=np.float64
     )
     G = sp.hstack((problem.G, slack), format="csc")
-    P = sp.diags(np.concatenate((np.full(n, 2.0), np.full(extra, 2.0 * weight))), format="csc")
-    q = np.concatenate((problem.q, np.zeros(extra)))
+    P = sp.diags(np.concatenate((problem.P.diagonal(), np.full(extra, 2.0))), format="csc")
+    q = np.concatenate((problem.q, np.full(extra, penalty)))
     lb = np.concatenate((problem.lb, np.zeros(extra)))
     ub = np.concatenate((problem.ub, np.ones(extra)))
     return qpsolvers.Problem(P, q, G, problem.h, lb=lb, ub=ub)

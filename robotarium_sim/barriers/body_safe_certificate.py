@@ -7,14 +7,16 @@ in :mod:`robotarium_sim.barriers.body_safe`, the deadlock rule in
 When the QP is infeasible
     In the safe set it never is (``u = 0`` is feasible). From an unsafe start or after a push
     the recovery rows of the violated pairs and walls can conflict (a robot wedged between
-    several that are too close). Then, with ``relax_infeasible`` (default), the QP is solved
-    again with a slack on each violated row only (weight ``relaxation_weight``): every safe
-    pair and wall stays certified and the violated ones separate as fast as the jam allows.
-    Such a call is counted in ``relaxations`` and warned once per certificate
-    (:class:`RelaxedCertificateWarning`). When that fails too, or without
-    ``relax_infeasible``, the certificate brakes: zero velocity for every robot, counted in
-    ``failures`` every time, reported to the testbed and warned once per certificate
-    (:class:`~robotarium_sim.barriers.failures.BarrierFailureWarning`).
+    several that are too close). So when some row is violated and ``relax_infeasible`` is on
+    (default), the QP is solved with a slack on each violated row only, under an exact penalty
+    (:func:`~robotarium_sim.barriers.body_safe.relaxed_problem`): if the strict QP is feasible
+    its answer comes out (every slack 0); if not, every safe pair and wall stays certified and
+    the violated ones separate as fast as the jam allows. A call whose answer used a slack is
+    counted in ``relaxations`` and warned once per certificate
+    (:class:`RelaxedCertificateWarning`). When the solver finds no answer, or the strict QP is
+    infeasible without ``relax_infeasible``, the certificate brakes: zero velocity for every
+    robot, counted in ``failures`` every time, reported to the testbed and warned once per
+    certificate (:class:`~robotarium_sim.barriers.failures.BarrierFailureWarning`).
 """
 
 from __future__ import annotations
@@ -75,7 +77,7 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
     relax_infeasible : bool
         Relax violated rows instead of braking when the QP is infeasible (module docstring).
     relaxation_weight : float
-        Weight of the squared slacks of a relaxed QP.
+        Exact-penalty weight of the slacks of a relaxed QP (m/s of objective per m/s).
     name : str
         The function that created it (for messages).
 
@@ -199,12 +201,13 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         self.last_built = built
         violated = built.violated_rows
         self._count_violations(built, n)
-        result = self._solve(built.problem, built.keys)
         answer: np.ndarray | None = None
+        if violated.size and self.relax_infeasible:
+            result = self._relaxed(built, violated)
+        else:
+            result = self._solve(built.problem, built.keys)
         if result.ok and result.x is not None:
             answer = result.x
-        elif violated.size and self.relax_infeasible:
-            answer = self._relaxed(built, violated)
         if answer is None:
             self.last_pair_active = np.zeros(n, dtype=bool)
             return self._brake(
@@ -219,28 +222,25 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
             self.breaker.update(dxu, nominal, safe, poses, self.last_pair_active)
         return safe
 
-    def _relaxed(self, built: BodySafeQP, violated: np.ndarray) -> np.ndarray | None:
+    def _relaxed(self, built: BodySafeQP, violated: np.ndarray) -> QPResult:
         problem = relaxed_problem(built, violated, self.relaxation_weight)
-        self.reset_memory_only()
-        result: QPResult = self._solve(problem, built.keys)
-        self._memory = None  # the next strict QP has other variables
+        result = self._solve(problem, built.keys)
         if not result.ok or result.x is None:
-            return None
-        self.relaxations += 1
-        if not self._relax_warned:
-            self._relax_warned = True
-            warnings.warn(
-                f"{self.name}: the recovery rows of {violated.size} violated pair(s)/wall(s) "
-                "could not all hold; solved with those rows relaxed (further relaxations of "
-                "this certificate are counted in `relaxations`, not warned)",
-                RelaxedCertificateWarning,
-                stacklevel=4,
-            )
-        return result.x
-
-    def reset_memory_only(self) -> None:
-        """Forget the warm start, keeping the liveness rule's state."""
-        self._memory = None
+            return result
+        used = int(np.count_nonzero(result.x[built.u_nominal.size :] > self.tolerance))
+        if used:
+            self.relaxations += 1
+            if not self._relax_warned:
+                self._relax_warned = True
+                warnings.warn(
+                    f"{self.name}: the recovery rows of {used} of {violated.size} violated "
+                    "pair(s)/wall(s) could not all hold; they were relaxed, every other row "
+                    "held (further relaxations of this certificate are counted in "
+                    "`relaxations`, not warned)",
+                    RelaxedCertificateWarning,
+                    stacklevel=3,
+                )
+        return result
 
     def _pair_active(self, built: BodySafeQP, u: np.ndarray, n: int) -> np.ndarray:
         active = np.zeros(n, dtype=bool)

@@ -265,7 +265,7 @@ def create_body_safe_unicycle_certificate(
     liveness: bool = True,
     time_step: float = TIME_STEP,
     relax_infeasible: bool = True,
-    relaxation_weight: float = 1e3,
+    relaxation_weight: float = 100.0,
 ) -> BodySafeUnicycleCertificate:
     """Body-safe, wheel-aware unicycle certificate ``f(dxu (2, N), poses (3, N)) -> (2, N)``.
 
@@ -309,7 +309,7 @@ def create_body_safe_unicycle_certificate(
         When the QP is infeasible (only possible with violated rows), relax those rows
         instead of braking.
     relaxation_weight : float
-        Weight of the squared slacks of a relaxed QP.
+        Exact-penalty weight of the slacks when violated rows are relaxed.
     """
     return BodySafeUnicycleCertificate(
         barrier_gain=barrier_gain,
