@@ -228,7 +228,7 @@ def test_every_pybullet_body_is_drawn() -> None:
             basePosition=[-0.9, -0.4, 0.08],
             physicsClientId=cid,
         )
-        scene._gl.refresh()
+        scene.refresh()
         robot = np.array([[0.0, 0.0]])
         seg = scene.segmentation(robot, np.zeros(1))
         image = scene.render(robot, np.zeros(1))

@@ -325,8 +325,10 @@ class CameraScene:
             self.view, self.projection = camera_matrices(domain, size)
             texture = None
             if density is not None:
-                rows = max(2, min(400, size[1]))
-                texture = floor_image(as_density(density), domain, (rows, round(rows * 1.6)))
+                # About a texel per pixel of the floor: the frame's height in rows.
+                rows = max(2, min(800, size[1]))
+                cols = max(2, round(rows * domain.width / domain.height))
+                texture = floor_image(as_density(density), domain, (rows, cols))
             if renderer == "osmesa":
                 self._gl = GLSceneRenderer(
                     cid, size, textured=(self.floor,), pixel_offset=TINY_PIXEL_OFFSET
@@ -440,6 +442,12 @@ class CameraScene:
     def client(self) -> int:
         """The PyBullet client holding the scene."""
         return self._require()
+
+    def refresh(self) -> None:
+        """Draw the client's bodies as they are now after bodies were added or removed (the
+        OSMesa renderer reads the set of bodies once; PyBullet's renderers always look)."""
+        if self._gl is not None:
+            self._gl.refresh()
 
     def place(self, positions: FloatArray, headings: FloatArray) -> None:
         """Move the robots and their arrows to ``positions`` ``(N, 2)`` with ``headings``

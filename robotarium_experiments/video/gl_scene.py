@@ -10,11 +10,16 @@ fill light, sky-to-ground ambient, and darker silhouette edges, so a robot's top
 colour unchanged and its sides read darker. 4x multisampling smooths edges. An optional texture
 is laid on chosen bodies (the floor's density) and lines can be drawn over the scene (cell
 boundaries). `segmentation` renders body ids without shading or smoothing, for checks.
+
+Not drawn: PyBullet textures of the bodies themselves (their colours are), transparency (every
+body is opaque), meshes given as vertex lists (PyBullet does not say their vertices) and mesh
+files other than OBJ and STL (each such shape is skipped with a `RuntimeWarning`).
 """
 
 from __future__ import annotations
 
 import ctypes
+import warnings
 from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
@@ -295,7 +300,15 @@ class GLSceneRenderer:
             for row in pybullet.getVisualShapeData(body, physicsClientId=cid):
                 link, geometry, dims, filename = row[1], row[2], row[3], row[4]
                 name = filename.decode(errors="replace") if isinstance(filename, bytes) else ""
-                mesh = shape_mesh(int(geometry), tuple(dims), name)
+                try:
+                    mesh = shape_mesh(int(geometry), tuple(dims), name)
+                except (OSError, ValueError) as exc:  # a mesh file gone or of an unread type
+                    warnings.warn(
+                        f"body {body}: a visual shape is not drawn ({exc})",
+                        RuntimeWarning,
+                        stacklevel=2,
+                    )
+                    continue
                 if mesh is None:
                     continue
                 local = _pose_matrix(row[5], row[6])
