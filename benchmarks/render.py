@@ -28,7 +28,7 @@ import time
 import numpy as np
 
 from coverage_policies import Domain, paper_density
-from robotarium_experiments.video import CameraScene, cell_lines, egl_status, osmesa_status
+from robotarium_experiments.video import CameraScene, cell_lines, egl, egl_status, osmesa_status
 
 GOAL_FPS = 30.0
 
@@ -45,6 +45,8 @@ def lattice(n: int, domain: Domain, rng: np.random.Generator) -> tuple[np.ndarra
 
 def renderers() -> list[str]:
     """The renderers that work here, OSMesa first; prints the reason for any left out."""
+    # The EGL test loads Mesa in a child process; on a busy machine that takes minutes.
+    egl.EGL_PROBE_TIMEOUT = max(egl.EGL_PROBE_TIMEOUT, 900.0)
     found = []
     for name, status in (("osmesa", osmesa_status), ("egl", egl_status)):
         ok, reason = status()

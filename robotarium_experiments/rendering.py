@@ -209,6 +209,9 @@ def _camera_call(
                 weights=outcome.cell_weights,
             )
         said = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+        for w in caught:  # what is not the renderer's fallback is shown as usual
+            if not issubclass(w.category, RuntimeWarning):
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
         return {"frames": int(got.frames), "renderer": got.renderer, "gl": got.gl, "said": said}
 
     return call

@@ -108,7 +108,8 @@ class CompareFrames:
         arrays = {name: _check_trajectory(r.positions, r.headings) for name, r in runs.items()}
         self.steps = max(p.shape[0] for p, _ in arrays.values()) - 1
         n = next(iter(arrays.values()))[0].shape[1]
-        for name, run in runs.items():
+        checked = []
+        for name, run in runs.items():  # every run checked before any panel is drawn
             p, h = arrays[name]
             last = p.shape[0] - 1
             costs = np.asarray(run.costs, dtype=float)
@@ -123,8 +124,10 @@ class CompareFrames:
                 )
             kind = check_kind(run.kind)
             weights = run.weights if not (kind == "mw" and run.weights is None) else speeds
-            w = check_figure_weights(kind, weights, n)
+            checked.append((name, p, h, kind, check_figure_weights(kind, weights, n)))
             self.lengths[name], self.costs[name] = last, costs
+        for name, p, h, kind, w in checked:
+            last = self.lengths[name]
             pad = self.steps - last
             p = np.concatenate([p, np.repeat(p[-1:], pad, axis=0)])
             if h is not None:
@@ -133,7 +136,7 @@ class CompareFrames:
                 _Panel(
                     name,
                     last,
-                    costs,
+                    self.costs[name],
                     positions=p,
                     headings=h,
                     speeds=speeds,
