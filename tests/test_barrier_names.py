@@ -770,7 +770,13 @@ def test_scripts_using_every_name_run_through_the_console_command(script: str) -
         assert float(closest) >= float(radius) - 2e-3, name
     # The robots came closer than they started (0.35 m apart): the barriers had work to do.
     assert min(float(c) for _, c, _ in phases) < 0.35 - 0.05
-    assert "No errors in your simulation!" in result.stdout
+    # Each release's own words for a clean run (the V2 script runs as V2, its report too).
+    clean = (
+        "No errors in your simulation!"
+        if script == "barriers_classic.py"
+        else "No errors or warnings in your simulation!  Your script will run on the Robotarium!"
+    )
+    assert clean in result.stdout
     assert "Warning" not in result.stderr
 
 

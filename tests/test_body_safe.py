@@ -314,7 +314,7 @@ def test_infeasible_instant_brakes_counts_and_warns_once() -> None:
         boundary_points=boundary, relax_infeasible=False
     )
     dxu = np.array([[0.1, 0.1], [0.0, 0.0]])
-    with pytest.warns(BarrierFailureWarning, match="commanding zero velocity"):
+    with pytest.warns(BarrierFailureWarning, match="Commanding zero velocities"):
         safe = certificate(dxu, poses)
     np.testing.assert_array_equal(safe, np.zeros((2, 2)))
     with warnings.catch_warnings():
