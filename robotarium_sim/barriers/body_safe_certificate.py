@@ -120,6 +120,7 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         name: str = "create_body_safe_unicycle_certificate",
     ) -> None:
         super().__init__(name)
+        self.warn_once = True  # ours: warned once per certificate, counted every time
         self.barrier_gain = checked_gain("barrier_gain", barrier_gain)
         self.recovery_speed = checked_gain("recovery_speed", recovery_speed)
         self.safety_margin = _non_negative("safety_margin", safety_margin)

@@ -134,10 +134,16 @@ class BarrierCertificate:
         depends on the sequence of calls, deterministically; :meth:`reset` forgets it.
     last_result : QPResult or None
         The latest solver outcome (iterations, duality gap, ...), ``None`` without one.
+    warn_once : bool
+        ``False`` (the rps names: the reference says it at every failure): a
+        `BarrierFailureWarning` at every braking call, which Python's default filter shows
+        once per calling line. ``True`` (certificates of our own): only the first failure of
+        this certificate warns; every one is counted either way.
     """
 
     def __init__(self, name: str, tolerance: float = RESIDUAL_TOLERANCE) -> None:
         self.name = name
+        self.warn_once = False
         self.tolerance = tolerance
         self.brake_on_unsafe_start = False
         self.solver_preset = "fast"
@@ -165,11 +171,12 @@ class BarrierCertificate:
         events.report_barrier_failure(
             f"{self.name}: {reason}; commanding zero velocity to all {n} robots"
         )
-        warnings.warn(
-            f"{self.name}: {what}. Commanding zero velocities.",
-            BarrierFailureWarning,
-            stacklevel=stacklevel,
-        )
+        if not (self.warn_once and self.failures > 1):
+            warnings.warn(
+                f"{self.name}: {what}. Commanding zero velocities.",
+                BarrierFailureWarning,
+                stacklevel=stacklevel,
+            )
         return np.zeros((2, n))
 
     def _solve(self, problem: qpsolvers.Problem, keys: np.ndarray | None = None) -> QPResult:
