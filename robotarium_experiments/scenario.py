@@ -479,7 +479,10 @@ def format_path(loc: Iterable[str | int]) -> str:
         if isinstance(part, int):
             out += f"[{part}]"
         else:
-            out += f".{part}" if out else str(part)
+            # A key a file may hold but no field has (blank, a newline): quoted, so the message
+            # stays one readable line.
+            name = str(part) if re.fullmatch(r"[A-Za-z0-9_-]+", str(part)) else repr(part)
+            out += f".{name}" if out else name
     return out or "scenario"
 
 
