@@ -27,7 +27,7 @@ exact unicycle) and on this project's 2-core machine:
 - Pyramid friction instead of the friction cone: cheaper, no measurable loss here.
 - Wheels touch only their ground sphere; bodies and casters touch the plane and each other.
 
-Measured at rest for 10 s (303 steps, headings 0, pi, -2, 1): poses move by 2e-8 m and 2e-8
+Measured at rest for 10 s (303 steps, headings 0, pi, -2, 1): poses move by 3e-9 m and 2e-8
 rad; 1 s after a stop from 0.2 m/s, by 5e-7 m over the next 10 s.
 """
 
@@ -292,9 +292,7 @@ class PyBulletBackend:
             restitution=0.0,
             physicsClientId=cid,
         )
-        pybullet.setCollisionFilterGroupMask(
-            ground, -1, _WHEEL_GROUND, _WHEEL, physicsClientId=cid
-        )
+        pybullet.setCollisionFilterGroupMask(ground, -1, _WHEEL_GROUND, _WHEEL, physicsClientId=cid)
         return ground
 
     @staticmethod
