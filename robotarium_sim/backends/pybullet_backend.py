@@ -13,9 +13,10 @@ exact unicycle) and on this project's 2-core machine:
 - The wheels roll on a sphere of radius 1e7 m instead of a plane (the plane stays for bodies
   and casters). Bullet keeps up to four old contact points per wheel on a plane; on a rolling
   sphere they sit off its bottom and, when a wheel reverses, hit the ground and throw the
-  robot up by tens of micrometres, past the contact threshold (Bullet scales it by the shape,
-  16 um for this wheel): the robot then fell 2.6 mm through the ground for one substep and the
-  recovery shifted its pose by tens of micrometres. Sphere-sphere contacts are made afresh
+  robot up by some 70 micrometres, after which a collision pass found no contact at all (the
+  1 mm threshold below is not what Bullet applied to these wheels): the robot fell 2.6 mm
+  through the ground for one substep and the recovery shifted its pose by tens of
+  micrometres. Sphere-sphere contacts are made afresh
   every substep (one point, no stale ones); the sphere's surface is 0.2 um below a plane at
   the arena's corners.
 - The body hangs between its wheels like a pendulum (see the URDF); unchecked, its rocking
