@@ -55,6 +55,8 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 #: Releases by the commit their tree was unpacked from (``/tmp/ref/<commit>``).
 KNOWN_COMMITS = {"5f4b290": "classic", "8f00bdc": "v1.0.0", "b23069e": "V2.0.0"}
+#: The shim's names of the releases (``run_script`` returns the one it ran a script as).
+SHIM_RELEASES = {"classic": "classic", "v1.0.0": "v1", "V2.0.0": "v2"}
 #: Collision rule ``(offset, diameter)`` when the reference could not report its own.
 FALLBACK_RULES = {"classic": (0.0, 0.11), "v1.0.0": (0.025, 0.135), "V2.0.0": (0.025, 0.135)}
 
@@ -243,6 +245,7 @@ class SideResult:
     replay_mismatches: list[str] = field(default_factory=list)
     seconds: float = 0.0
     numpy: str = ""
+    release: str | None = None
 
     @property
     def steps(self) -> int:
@@ -393,7 +396,7 @@ def compare(
         own_reference=reference.own,
         own_ours=ours.own,
         seconds=(reference.seconds, ours.seconds),
-        verdict=_verdict(reference, ours, collisions),
+        verdict=_verdict(reference, ours, collisions, release),
         numpy=(reference.numpy, ours.numpy),
     )
 
@@ -405,9 +408,14 @@ def _ended_word(side: SideResult) -> str:
 
 
 def _verdict(
-    reference: SideResult, ours: SideResult, collisions: tuple[int | None, int | None]
+    reference: SideResult,
+    ours: SideResult,
+    collisions: tuple[int | None, int | None],
+    release: str = "",
 ) -> str:
     notes = []
+    if ours.release and SHIM_RELEASES.get(release, ours.release) != ours.release:
+        notes.append(f"ours ran it as {ours.release}")
     if reference.error:
         notes.append(f"ref: {reference.error}")
     if ours.error:
@@ -459,12 +467,27 @@ def script_label(script: Path, reference: Path) -> str:
 
 
 def scratch_copy(script: Path, where: Path) -> Path:
-    """Copy the files beside ``script`` into ``where``; the copy's path.
+    """Copy ``script`` with what it may need into ``where``; the copy's path.
 
-    Files the script writes land in the copy, not in the reference tree, and files it reads
-    beside itself (images, sibling modules) are there. Subfolders are not copied: a script
-    given from a large folder must not copy all of it.
+    A script inside an ``rps`` tree (``…/rps/examples/…``) gets a copy of that whole ``rps``
+    tree (about 2 MB), at the same place in it: its sibling modules, data files and
+    ``rps.examples`` imports are there, and a shim that tells the release by the tree the
+    script sits in still sees it. Any other script gets the files of its own folder (not its
+    subfolders: a script in a large folder must not copy all of it). Either way the files a
+    script writes land in the copy, never in the reference tree.
     """
+    resolved = script.resolve()
+    tree = next(
+        (
+            parent
+            for parent in resolved.parents
+            if parent.name == "rps" and (parent / "robotarium.py").is_file()
+        ),
+        None,
+    )
+    if tree is not None:
+        shutil.copytree(tree, where / "rps", ignore=shutil.ignore_patterns("__pycache__"))
+        return where / "rps" / resolved.relative_to(tree)
     target = where / script.parent.name
     target.mkdir(parents=True)
     for path in script.parent.iterdir():
@@ -530,6 +553,7 @@ def load_side(path: Path, seconds: float = 0.0) -> SideResult:
         replay_mismatches=list(meta.get("replay_mismatches", [])),
         seconds=seconds,
         numpy=str(meta.get("numpy", "")),
+        release=meta.get("release"),
     )
 
 
@@ -613,9 +637,9 @@ def run_ours(spec_path: Path) -> int:
         reference = load_side(Path(spec["reference_result"]))
         initial, draws = reference.trajectory[0], reference.draws
     recorder = ScriptRecorder(initial_conditions=initial, draws=draws, max_steps=spec["max_steps"])
-    ended, error = False, ""
+    ended, error, ran_as = False, "", None
     try:
-        run_script(
+        ran_as = run_script(
             spec["script"],
             spec["argv"],
             on_start=recorder.install,
@@ -650,6 +674,7 @@ def run_ours(spec_path: Path) -> int:
         "rule": None,
         "own": own,
         "draw_names": [],
+        "release": ran_as if isinstance(ran_as, str) else None,
         "replayed": recorder.replayed,
         "replay_mismatches": recorder.replay_mismatches,
         "numpy": np.__version__,
