@@ -7,12 +7,16 @@ in :mod:`robotarium_sim.barriers.body_safe`, the deadlock rule in
 When the QP is infeasible
     In the safe set it never is (``u = 0`` is feasible). From an unsafe start or after a push
     the recovery rows of the violated pairs and walls can conflict (a robot wedged between
-    several that are too close). So when some row is violated and ``relax_infeasible`` is on
-    (default), the QP is solved with a slack on each violated row only, under an exact penalty
-    (:func:`~robotarium_sim.barriers.body_safe.relaxed_problem`): if the strict QP is feasible
-    its answer comes out (every slack 0); if not, every safe pair and wall stays certified and
-    the violated ones separate as fast as the jam allows. A call whose answer used a slack is
-    counted in ``relaxations`` and warned once per certificate
+    several that are too close). With ``relax_infeasible`` (default) the certificate then
+    solves the QP with a slack on each violated row only, under an exact penalty
+    (:func:`~robotarium_sim.barriers.body_safe.relaxed_problem`): every safe pair and wall
+    stays certified and the violated ones separate as fast as the jam allows; where the
+    strict QP is feasible its answer comes out (every slack 0). That QP is solved at once when
+    some row is violated by more than ``safety_margin`` (covering discs overlapping: an unsafe
+    start, a push), so no time goes into proving the strict QP infeasible; rows inside the
+    margin only (the physics' few millimetres of overshoot, every other step on PyBullet) keep
+    the strict QP, warm-started, and are relaxed only if it fails. A call whose answer used a
+    slack is counted in ``relaxations`` and warned once per certificate
     (:class:`RelaxedCertificateWarning`). When the solver finds no answer, or the strict QP is
     infeasible without ``relax_infeasible``, the certificate brakes: zero velocity for every
     robot, counted in ``failures`` every time, reported to the testbed and warned once per
@@ -37,7 +41,7 @@ from robotarium_sim.barriers.body_safe import (
 )
 from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
 from robotarium_sim.barriers.liveness import DeadlockBreaker
-from robotarium_sim.barriers.solver import QPResult
+from robotarium_sim.barriers.solver import QPResult, WarmStart
 
 #: Rows of the answer with less slack than this (m/s) count as active for the liveness rule.
 ACTIVE_SLACK = 1e-5
@@ -202,10 +206,13 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         violated = built.violated_rows
         self._count_violations(built, n)
         answer: np.ndarray | None = None
-        if violated.size and self.relax_infeasible:
+        relax = self.relax_infeasible and violated.size > 0
+        if relax and self._deeply_violated(built):
             result = self._relaxed(built, violated)
         else:
             result = self._solve(built.problem, built.keys)
+            if relax and not (result.ok and result.x is not None):
+                result = self._relaxed(built, violated)
         if result.ok and result.x is not None:
             answer = result.x
         if answer is None:
@@ -224,7 +231,27 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
 
     def _relaxed(self, built: BodySafeQP, violated: np.ndarray) -> QPResult:
         problem = relaxed_problem(built, violated, self.relaxation_weight)
+        n_u, extra = built.u_nominal.size, violated.size
+        memory = self._memory
+        if memory is not None and memory.x.size == n_u:
+            # The previous answer, with zero slacks, warm-starts the relaxed QP.
+            self._memory = WarmStart(
+                np.concatenate((memory.x, np.zeros(extra))),
+                np.concatenate((memory.y, np.zeros(extra))),
+                memory.keys,
+                memory.rho,
+            )
         result = self._solve(problem, built.keys)
+        memory = self._memory
+        if memory is not None and memory.x.size == n_u + extra:
+            # Kept without the slacks, so that the next (strict or relaxed) QP can start there.
+            rows = memory.y.size - (n_u + extra)
+            self._memory = WarmStart(
+                memory.x[:n_u].copy(),
+                np.concatenate((memory.y[:rows], memory.y[rows : rows + n_u])),
+                memory.keys,
+                memory.rho,
+            )
         if not result.ok or result.x is None:
             return result
         used = int(np.count_nonzero(result.x[built.u_nominal.size :] > self.tolerance))
@@ -241,6 +268,11 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
                     stacklevel=3,
                 )
         return result
+
+    def _deeply_violated(self, built: BodySafeQP) -> bool:
+        """Some row deeper than the margin (not a sampled-data or tracking overshoot)."""
+        depth = -self.safety_margin
+        return bool(np.any(built.pair_h < depth) or np.any(built.wall_h < depth))
 
     def _pair_active(self, built: BodySafeQP, u: np.ndarray, n: int) -> np.ndarray:
         active = np.zeros(n, dtype=bool)
