@@ -27,7 +27,7 @@ from robotarium_experiments.video import (
     write_camera_video,
     write_topdown_video,
 )
-from robotarium_sim.backends.pybullet_backend import PyBulletBackend
+from robotarium_sim.backends.pybullet_backend import REST_PENETRATION, PyBulletBackend
 from robotarium_sim.constants import WHEEL_RADIUS
 
 # Makes glvnd find no EGL vendor library: the EGL plugin then fails as on a machine without
@@ -207,9 +207,10 @@ def test_base_placement_matches_the_backend() -> None:
         scene.place(poses[:2].T, poses[2])
         placed = scene.base_poses()
     np.testing.assert_allclose(placed, expected, atol=1e-9)
-    np.testing.assert_allclose(placed[:, 2], WHEEL_RADIUS - 0.012, atol=1e-12)
+    rest = WHEEL_RADIUS - REST_PENETRATION - 0.012
+    np.testing.assert_allclose(placed[:, 2], rest, atol=1e-12)
     position, orientation = base_placement((0.0, 0.0, np.pi / 2), (0.01, 0.0, -0.012))
-    np.testing.assert_allclose(position, [0.0, 0.01, WHEEL_RADIUS - 0.012], atol=1e-15)
+    np.testing.assert_allclose(position, [0.0, 0.01, rest], atol=1e-15)
     np.testing.assert_allclose(orientation, [0, 0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-12)
 
 

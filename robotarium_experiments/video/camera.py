@@ -38,6 +38,7 @@ from robotarium_experiments.video.egl import (
 )
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import headings_from_motion, label_font
+from robotarium_sim.backends.pybullet_backend import REST_PENETRATION
 from robotarium_sim.backends.pybullet_import import pybullet
 from robotarium_sim.constants import TIME_STEP, WHEEL_RADIUS
 from robotarium_sim.model import gritsbot_urdf
@@ -70,14 +71,14 @@ def base_placement(
     """PyBullet base position and orientation (quaternion) of a GRITSbot at ``pose``
     ``(x, y, theta)``.
 
-    The URDF's base frame sits at the wheel axle, ``WHEEL_RADIUS`` above the pose point (where
-    the PyBullet backend loads it), and PyBullet places a base by its centre of mass,
-    ``com_offset`` in that frame.
+    The URDF's base frame sits at the wheel axle, ``WHEEL_RADIUS - REST_PENETRATION`` above the
+    pose point (where the PyBullet backend loads it, the wheels sunk to their resting depth),
+    and PyBullet places a base by its centre of mass, ``com_offset`` in that frame.
     """
     x, y, theta = (float(c) for c in pose)
     c, s = math.cos(theta), math.sin(theta)
     ox, oy, oz = (float(c_) for c_ in com_offset)
-    position = [x + c * ox - s * oy, y + s * ox + c * oy, WHEEL_RADIUS + oz]
+    position = [x + c * ox - s * oy, y + s * ox + c * oy, WHEEL_RADIUS - REST_PENETRATION + oz]
     orientation = list(pybullet.getQuaternionFromEuler([0.0, 0.0, theta]))
     return position, orientation
 
