@@ -511,12 +511,11 @@ def _run_side(
             env=env,
             stdout=out,
             stderr=subprocess.STDOUT,
-            start_new_session=True,
-        )
+        )  # in our process group: Ctrl-C stops it with us
         try:
             code = process.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
-            os.killpg(process.pid, 9)
+            process.kill()
             process.wait()
             return _failed(f"timeout after {timeout:g} s", time.perf_counter() - start)
     seconds = time.perf_counter() - start
