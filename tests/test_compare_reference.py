@@ -164,8 +164,8 @@ def test_fake_reference_and_ours_agree(
     assert head_on["ended"] == ["yes", "yes"]
     assert head_on["collisions"] == [17, 17]
     assert head_on["own_reference"]["collisions"] == 17
-    # Ours checks the poses after each step, the last one included.
-    assert head_on["own_ours"]["collisions"] == 18
+    # Ours checks the poses each step starts from, as the reference does: the same count.
+    assert head_on["own_ours"]["collisions"] == 17
     assert head_on["closest"][0] == pytest.approx(0.6 - 80 * 0.0066, abs=1e-9)
     assert head_on["final_position_error"] == pytest.approx(0.0, abs=1e-9)
     assert head_on["verdict"] == "same"
