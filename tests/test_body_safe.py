@@ -12,6 +12,7 @@ import pytest
 from robotarium_sim.barriers.body_safe import (
     BODY_RADIUS,
     build_body_safe_qp,
+    class_k,
     covering_disc,
     recovery_time_bound,
     scale_to_limits,
@@ -255,8 +256,13 @@ def test_start_inside_the_safety_distance_is_recovered_within_2_s() -> None:
     assert 0 < recovered * TIME_STEP <= 2.0
     depth = certificate.safety_radius - covering_distance(start, certificate.covering_offset)
     bound = recovery_time_bound(
-        depth, certificate.barrier_gain, certificate.recovery_speed, certificate.safety_margin
+        depth,
+        certificate.barrier_gain,
+        certificate.recovery_speed,
+        certificate.safety_margin,
+        certificate.dead_zone,
     )
+    assert bound < 2.0
     assert recovered * TIME_STEP <= bound + 2 * TIME_STEP
     # The report's per-robot violation time: robots 0 and 1 only, and under 2 s.
     seconds = trace.robotarium.safety_report.robot_violation_seconds
@@ -370,3 +376,15 @@ def test_recovery_time_bound() -> None:
     # 2.5 cm deep: 1.5 cm at 0.05 m/s, then from 1 cm to the 5 mm margin at rate 5 /s.
     assert recovery_time_bound(0.025, 5.0, 0.05, 0.005) == pytest.approx(0.3 + math.log(2.0) / 5.0)
     assert recovery_time_bound(0.004, 5.0, 0.05, 0.005) == 0.0
+    # With the default dead zone (half the margin) the pair is driven to h = -2.5 mm.
+    assert recovery_time_bound(0.025, 5.0, 0.05, 0.005, 0.0025) == pytest.approx(
+        (0.0225 - 0.01) / 0.05 + math.log(0.01 / 0.0025) / 5.0
+    )
+    assert recovery_time_bound(0.025, 5.0, 0.05, 0.005, 0.005) == math.inf
+
+
+def test_class_k_is_linear_with_a_dead_zone_and_a_floor() -> None:
+    h = np.array([0.02, 0.0, -0.001, -0.0025, -0.004, -0.1])
+    np.testing.assert_allclose(
+        class_k(h, 5.0, 0.05, 0.0025), [0.1, 0.0, 0.0, 0.0, -0.0075, -0.05], atol=1e-15
+    )

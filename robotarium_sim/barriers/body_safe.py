@@ -151,9 +151,13 @@ def rim_matrix(base_length: float) -> np.ndarray:
     return np.array([[0.5, 0.5], [-1.0 / base_length, 1.0 / base_length]])
 
 
-def class_k(h: np.ndarray, gain: float, recovery_speed: float) -> np.ndarray:
-    """``alpha(h) = max(gain h, -recovery_speed)`` (m/s), elementwise."""
-    return np.maximum(gain * h, -recovery_speed)
+def class_k(
+    h: np.ndarray, gain: float, recovery_speed: float, dead_zone: float = 0.0
+) -> np.ndarray:
+    """``alpha(h)`` (m/s), elementwise: ``gain h`` for ``h >= 0``, 0 for ``-dead_zone <= h <
+    0``, ``max(gain (h + dead_zone), -recovery_speed)`` below (module docstring)."""
+    inside = np.minimum(h + dead_zone, 0.0)
+    return np.where(h >= 0.0, gain * h, np.maximum(gain * inside, -recovery_speed))
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,6 +236,7 @@ def build_body_safe_qp(
     rim_limit: float,
     angular_limit: float,
     turn_row_slack: float = 0.0,
+    dead_zone: float = 0.0,
     prune: bool = True,
     cutoff: float | None = None,
 ) -> BodySafeQP:
@@ -257,6 +262,8 @@ def build_body_safe_qp(
     turn_row_slack : float
         Subtracted from the turn-rate rows' right side (the solver's tolerance), so that an
         accepted answer is within the turn limit itself.
+    dead_zone : float
+        Depth below ``h = 0`` (m) where rows only forbid further approach (:func:`class_k`).
     prune : bool
         Drop pair and wall rows that cannot bind over the box (default).
     cutoff : float, optional
@@ -296,7 +303,7 @@ def build_body_safe_qp(
     h_pair = distance - radius
     a_i = np.einsum("ka,kab->kb", unit, B[i])
     a_j = np.einsum("ka,kab->kb", unit, B[j])
-    rhs_pair = class_k(h_pair, gain, recovery_speed)
+    rhs_pair = class_k(h_pair, gain, recovery_speed, dead_zone)
     if prune:
         reach = z_test * (np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1))
         keep = rhs_pair < reach
@@ -327,7 +334,7 @@ def build_body_safe_qp(
         )
         wall_robots = np.tile(np.arange(n), 4)
         wall_index = np.repeat(np.arange(4), n)
-        rhs_wall = class_k(h_wall, gain, recovery_speed)
+        rhs_wall = class_k(h_wall, gain, recovery_speed, dead_zone)
         if prune:
             keep_wall = rhs_wall < z_test * np.abs(coefficients).sum(axis=1)
             coefficients, wall_robots, wall_index = (
@@ -410,12 +417,19 @@ def relaxed_problem(built: BodySafeQP, rows: np.ndarray, penalty: float) -> qpso
     return qpsolvers.Problem(P, q, G, problem.h, lb=lb, ub=ub)
 
 
-def recovery_time_bound(depth: float, gain: float, recovery_speed: float, margin: float) -> float:
+def recovery_time_bound(
+    depth: float, gain: float, recovery_speed: float, margin: float, dead_zone: float = 0.0
+) -> float:
     """Seconds an isolated pair ``depth`` m inside its certified distance needs to be outside
-    the true (uninflated) one: ``h' = min(gain |h|, kappa)`` from ``h = -depth`` to
-    ``h = -margin`` (module docstring)."""
+    the true (uninflated) one, ``h >= -margin``: the pair separates at
+    ``min(gain |h + dead_zone|, recovery_speed)`` towards ``h = -dead_zone`` (module
+    docstring); ``inf`` if that target is not inside the true distance."""
     if depth <= margin:
         return 0.0
-    knee = max(recovery_speed / gain, margin)  # below it the rate is gain |h|
-    linear = max(depth - knee, 0.0) / recovery_speed
-    return linear + math.log(min(depth, knee) / margin) / gain
+    if dead_zone >= margin:
+        return math.inf
+    distance = depth - dead_zone  # from the recovery's target
+    needed = margin - dead_zone  # the target's depth inside the true safe set
+    knee = max(recovery_speed / gain, needed)  # below it the rate is gain |h + dead_zone|
+    linear = max(distance - knee, 0.0) / recovery_speed
+    return linear + math.log(min(distance, knee) / needed) / gain

@@ -141,6 +141,9 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
             )
         self.covering_offset, self.covering_radius = offset, radius
         self.safety_radius = 2.0 * radius + self.safety_margin
+        #: Rows less than this deep only forbid further approach (half the margin: a physics
+        #: overshoot of a few millimetres never asks for a separation the jam cannot give).
+        self.dead_zone = 0.5 * self.safety_margin
         self.boundary = None if boundary_points is None else checked_boundary(boundary_points)
         self.boundary_margin = (
             radius if boundary_margin is None else _non_negative("boundary_margin", boundary_margin)
@@ -200,10 +203,14 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
             rim_limit=self.rim_limit,
             angular_limit=self.angular_velocity_limit,
             turn_row_slack=self.tolerance,
+            dead_zone=self.dead_zone,
             cutoff=self.pair_cutoff,
         )
         self.last_built = built
-        violated = built.violated_rows
+        # Rows with a negative right side (deeper than the dead zone): the only ones that can
+        # make the QP infeasible.
+        depth = np.concatenate((built.pair_h, built.wall_h))
+        violated = np.flatnonzero(depth < -self.dead_zone)
         self._count_violations(built, n)
         answer: np.ndarray | None = None
         relax = self.relax_infeasible and violated.size > 0
