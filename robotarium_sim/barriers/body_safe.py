@@ -42,16 +42,17 @@ Why its constraint is enough for a unicycle
     certified, which is why the certified point is not the centre). The certificate imposes
 
         ``h' >= -alpha(h)``,   ``alpha(h) = gamma h`` for ``h >= 0``,
-        ``alpha(h) = 0`` for ``-z <= h < 0``,   ``alpha(h) = max(gamma (h + z), -kappa)`` below,
+        ``alpha(h) = 0`` for ``-zeta <= h < 0``,   ``alpha(h) = max(gamma (h + zeta), -kappa)``
+        below,
 
-    (:func:`class_k`; ``z`` the dead zone, half the margin: 2.5 mm). That keeps ``h >= 0``
-    forward invariant (Nagumo; ``alpha(0) = 0``). A row less than ``z`` deep (a sampled-data
+    (:func:`class_k`; ``zeta`` the dead zone, half the margin: 2.5 mm). That keeps ``h >= 0``
+    forward invariant (Nagumo; ``alpha(0) = 0``). A row less than ``zeta`` deep (a sampled-data
     or physics overshoot of a few millimetres: on PyBullet robots come to rest 2-3 mm past
     where they were told to stop) only forbids further approach, which ``z = 0`` satisfies, so
     such rows never make the QP infeasible (without the dead zone, 200 robots on PyBullet
     asked for tens of small simultaneous separations and the QP failed in 387 of 910 steps).
     Deeper, the pair separates at the recovery speed ``kappa`` (0.05 m/s), then exponentially
-    at rate ``gamma`` (5 /s) towards ``h = -z``, and crosses back into the true safe set
+    at rate ``gamma`` (5 /s) towards ``h = -zeta``, and crosses back into the true safe set
     (``h >= -margin``, covering discs apart) in at most :func:`recovery_time_bound`: 0.53 s
     from 2.5 cm inside (the deepest a default 200-robot start, spacing 0.165 m, reaches:
     0.165 - 2 s = 0.1325 m between covering centres), 1.03 s from 5 cm, against 2 s
