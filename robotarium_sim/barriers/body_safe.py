@@ -41,20 +41,26 @@ Why its constraint is enough for a unicycle
     itself, ``s = 0``, has ``c' = v e``, blind to ``omega``: robots side by side could not be
     certified, which is why the certified point is not the centre). The certificate imposes
 
-        ``h' >= -alpha(h)``,   ``alpha(h) = max(gamma h, -kappa)``,
+        ``h' >= -alpha(h)``,   ``alpha(h) = gamma h`` for ``h >= 0``,
+        ``alpha(h) = 0`` for ``-zeta <= h < 0``,   ``alpha(h) = max(gamma (h + zeta), -kappa)``
+        below,
 
-    which keeps ``h >= 0`` forward invariant (Nagumo; ``alpha(0) = 0``) and, where ``h < 0``,
-    demands ``h' >= min(gamma |h|, kappa)``: the pair separates at the recovery speed
-    ``kappa`` (0.05 m/s), then exponentially at rate ``gamma`` (5 /s), and crosses back into
-    the true safe set (``h >= -margin``) after ``(|h_0| - kappa / gamma) / kappa +
-    ln(kappa / (gamma margin)) / gamma`` (:func:`recovery_time_bound`): 0.44 s from 2.5 cm
-    inside (the deepest a default 200-robot start, spacing 0.165 m, reaches: 0.165 - 2 s =
-    0.1325 m between covering centres), against 2 s required. That is an isolated pair's
-    figure; in a jam see "Wheel limits" below. A linear class-K function does not vanish near
-    ``h = 0`` as the reference's cubic ``gamma h^3`` does (that one lets a violated pair
-    separate at millimetres per second and slows every approach far from contact). In the
-    safe set ``z = 0`` satisfies every pair and wall row (``alpha(h) >= 0``), so the QP is
-    feasible there.
+    (:func:`class_k`; ``zeta`` the dead zone, half the margin: 2.5 mm). That keeps ``h >= 0``
+    forward invariant (Nagumo; ``alpha(0) = 0``). A row less than ``zeta`` deep (a sampled-data
+    or physics overshoot of a few millimetres: on PyBullet robots come to rest 2-3 mm past
+    where they were told to stop) only forbids further approach, which ``z = 0`` satisfies, so
+    such rows never make the QP infeasible (without the dead zone, 200 robots on PyBullet
+    asked for tens of small simultaneous separations and the QP failed in 387 of 910 steps).
+    Deeper, the pair separates at the recovery speed ``kappa`` (0.05 m/s), then exponentially
+    at rate ``gamma`` (5 /s) towards ``h = -zeta``, and crosses back into the true safe set
+    (``h >= -margin``, covering discs apart) in at most :func:`recovery_time_bound`: 0.53 s
+    from 2.5 cm inside (the deepest a default 200-robot start, spacing 0.165 m, reaches:
+    0.165 - 2 s = 0.1325 m between covering centres), 1.03 s from 5 cm, against 2 s
+    required. That is an isolated pair's figure; in a jam see "Wheel limits" below. A linear
+    class-K function does not vanish near ``h = 0`` as the reference's cubic ``gamma h^3``
+    does (that one lets a violated pair separate at millimetres per second and slows every
+    approach far from contact). In the safe set ``z = 0`` satisfies every pair and wall row
+    (``alpha(h) >= 0``), so the QP is feasible there.
 
 Sampled data
     The inputs are held for one step ``T = 0.033`` s. Over a step ``q`` leaves the tangent line
@@ -151,9 +157,13 @@ def rim_matrix(base_length: float) -> np.ndarray:
     return np.array([[0.5, 0.5], [-1.0 / base_length, 1.0 / base_length]])
 
 
-def class_k(h: np.ndarray, gain: float, recovery_speed: float) -> np.ndarray:
-    """``alpha(h) = max(gain h, -recovery_speed)`` (m/s), elementwise."""
-    return np.maximum(gain * h, -recovery_speed)
+def class_k(
+    h: np.ndarray, gain: float, recovery_speed: float, dead_zone: float = 0.0
+) -> np.ndarray:
+    """``alpha(h)`` (m/s), elementwise: ``gain h`` for ``h >= 0``, 0 for ``-dead_zone <= h <
+    0``, ``max(gain (h + dead_zone), -recovery_speed)`` below (module docstring)."""
+    inside = np.minimum(h + dead_zone, 0.0)
+    return np.where(h >= 0.0, gain * h, np.maximum(gain * inside, -recovery_speed))
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,6 +242,7 @@ def build_body_safe_qp(
     rim_limit: float,
     angular_limit: float,
     turn_row_slack: float = 0.0,
+    dead_zone: float = 0.0,
     prune: bool = True,
     cutoff: float | None = None,
 ) -> BodySafeQP:
@@ -257,6 +268,8 @@ def build_body_safe_qp(
     turn_row_slack : float
         Subtracted from the turn-rate rows' right side (the solver's tolerance), so that an
         accepted answer is within the turn limit itself.
+    dead_zone : float
+        Depth below ``h = 0`` (m) where rows only forbid further approach (:func:`class_k`).
     prune : bool
         Drop pair and wall rows that cannot bind over the box (default).
     cutoff : float, optional
@@ -296,7 +309,7 @@ def build_body_safe_qp(
     h_pair = distance - radius
     a_i = np.einsum("ka,kab->kb", unit, B[i])
     a_j = np.einsum("ka,kab->kb", unit, B[j])
-    rhs_pair = class_k(h_pair, gain, recovery_speed)
+    rhs_pair = class_k(h_pair, gain, recovery_speed, dead_zone)
     if prune:
         reach = z_test * (np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1))
         keep = rhs_pair < reach
@@ -327,7 +340,7 @@ def build_body_safe_qp(
         )
         wall_robots = np.tile(np.arange(n), 4)
         wall_index = np.repeat(np.arange(4), n)
-        rhs_wall = class_k(h_wall, gain, recovery_speed)
+        rhs_wall = class_k(h_wall, gain, recovery_speed, dead_zone)
         if prune:
             keep_wall = rhs_wall < z_test * np.abs(coefficients).sum(axis=1)
             coefficients, wall_robots, wall_index = (
@@ -410,12 +423,19 @@ def relaxed_problem(built: BodySafeQP, rows: np.ndarray, penalty: float) -> qpso
     return qpsolvers.Problem(P, q, G, problem.h, lb=lb, ub=ub)
 
 
-def recovery_time_bound(depth: float, gain: float, recovery_speed: float, margin: float) -> float:
+def recovery_time_bound(
+    depth: float, gain: float, recovery_speed: float, margin: float, dead_zone: float = 0.0
+) -> float:
     """Seconds an isolated pair ``depth`` m inside its certified distance needs to be outside
-    the true (uninflated) one: ``h' = min(gain |h|, kappa)`` from ``h = -depth`` to
-    ``h = -margin`` (module docstring)."""
+    the true (uninflated) one, ``h >= -margin``: the pair separates at
+    ``min(gain |h + dead_zone|, recovery_speed)`` towards ``h = -dead_zone`` (module
+    docstring); ``inf`` if that target is not inside the true distance."""
     if depth <= margin:
         return 0.0
-    knee = max(recovery_speed / gain, margin)  # below it the rate is gain |h|
-    linear = max(depth - knee, 0.0) / recovery_speed
-    return linear + math.log(min(depth, knee) / margin) / gain
+    if dead_zone >= margin:
+        return math.inf
+    distance = depth - dead_zone  # from the recovery's target
+    needed = margin - dead_zone  # the target's depth inside the true safe set
+    knee = max(recovery_speed / gain, needed)  # below it the rate is gain |h + dead_zone|
+    linear = max(distance - knee, 0.0) / recovery_speed
+    return linear + math.log(min(distance, knee) / needed) / gain
