@@ -481,7 +481,9 @@ def format_path(loc: Iterable[str | int]) -> str:
         else:
             # A key a file may hold but no field has (blank, a newline): quoted, so the message
             # stays one readable line.
-            name = str(part) if re.fullmatch(r"[A-Za-z0-9_-]+", str(part)) else repr(part)
+            text = str(part)
+            plain = text and text.isprintable() and not any(c.isspace() for c in text)
+            name = text if plain else repr(part)
             out += f".{name}" if out else name
     return out or "scenario"
 
