@@ -305,6 +305,34 @@ def test_tiny_renderer_asks_nothing_of_egl_or_osmesa(
     assert (got.frames, got.renderer) == (2, "tiny")
 
 
+def test_egl_probe_starts_one_child_and_that_child_starts_none(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The probe's child renders a camera scene, which asks for the GL strings: that must not
+    start a probe of its own (a chain of children, each ~300 MB, until the machine runs out)."""
+    if video.egl._egl_plugin_path() is None:
+        pytest.skip("this pybullet has no eglRenderer plugin")
+    started: list[list[str]] = []
+    real_run = video.egl.subprocess.run
+
+    def counting_run(args, **kwargs):
+        started.append(args)
+        assert kwargs["env"][video.egl._IN_PROBE_ENV] == "1"
+        return real_run(args, **kwargs)
+
+    monkeypatch.setattr(video.egl.subprocess, "run", counting_run)
+    monkeypatch.setenv("LIBGL_ALWAYS_SOFTWARE", "1")  # a new environment: not the cached probe
+    monkeypatch.setattr(video.egl, "EGL_PROBE_TIMEOUT", 60.0)
+    ok, reason = egl_status()
+    assert len(started) == 1, started
+    assert "did not finish" not in reason
+    # Inside the child, neither question starts anything.
+    monkeypatch.setenv(video.egl._IN_PROBE_ENV, "1")
+    assert egl_status() == (True, "this is the EGL test process")
+    assert video.egl.egl_info() is None
+    assert len(started) == 1
+
+
 def test_camera_video_egl_when_available(
     tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:

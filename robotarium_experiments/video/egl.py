@@ -39,6 +39,9 @@ _EGL_ENV = (
     "GALLIUM_DRIVER",
 )
 _PROBE_OK = "EGL_PROBE_OK"
+# Set in the probe's child: the scene it renders asks for the GL strings, and a probe from
+# inside the probe would start a child of its own, and so on without end.
+_IN_PROBE_ENV = "ROBOTARIUM_SIM_EGL_PROBE"
 _PROBE_SCRIPT = (
     "from robotarium_experiments.video.egl import _egl_self_test\n"
     "_egl_self_test()\n"
@@ -70,6 +73,7 @@ def _probe_egl(
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    env[_IN_PROBE_ENV] = "1"
     try:
         result = subprocess.run(
             [sys.executable, "-c", _PROBE_SCRIPT],
@@ -104,6 +108,8 @@ def egl_status() -> tuple[bool, str]:
     """
     if _egl_plugin_path() is None:
         return False, f"this pybullet has no {_EGL_PLUGIN_MODULE} plugin"
+    if os.environ.get(_IN_PROBE_ENV):
+        return True, "this is the EGL test process"
     ok, reason, _ = _probe_egl(_env_key())
     return ok, reason
 
@@ -111,7 +117,7 @@ def egl_status() -> tuple[bool, str]:
 def egl_info() -> dict[str, str] | None:
     """GL vendor, renderer and version strings the EGL plugin reported in `egl_status`'s test,
     or None when EGL does not work here."""
-    if _egl_plugin_path() is None:
+    if _egl_plugin_path() is None or os.environ.get(_IN_PROBE_ENV):
         return None
     ok, _, info = _probe_egl(_env_key())
     return dict(info) if ok else None
