@@ -145,7 +145,7 @@ def run(name: str, n: int, periods: int, backend: str, seed: int) -> Outcome:
     if name == "body_safe":
         step, certificate = body_safe_pipeline()
     elif name == "si":
-        certificate = create_single_integrator_barrier_certificate_with_boundary()
+        certificate = create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
         step = si_pipeline(certificate)  # type: ignore[arg-type]
     elif name == "dense":
         from step import dense_pairwise_barrier

@@ -91,7 +91,7 @@ def time_ours(n: int, backend: str, steps: int) -> tuple[float, float]:
     robotarium = Robotarium(
         n, show_figure=False, sim_in_real_time=False, initial_conditions=start, backend=backend
     )
-    certificate = create_single_integrator_barrier_certificate_with_boundary()
+    certificate = create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
     si_to_uni, uni_to_si_states = create_si_to_uni_mapping()
     totals, barrier = [], []
     for _ in range(steps):
@@ -193,7 +193,9 @@ def time_crowd(n: int, pipeline: str, steps: int) -> tuple[float, float, float]:
     if pipeline == "body_safe":
         step, _ = body_safe_pipeline()
     else:
-        step = si_pipeline(create_single_integrator_barrier_certificate_with_boundary())
+        step = si_pipeline(
+            create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
+        )
     calls, totals = [], []
     for _ in range(steps):
         t0 = time.perf_counter()

@@ -500,6 +500,7 @@ def run_response(
             projection_distance=projection_distance,
             magnitude_limit=MAX_LINEAR_VELOCITY,
             boundary_points=tuple(bounds),
+            solver="osqp",  # the verified optimum, not the reference's early stop
         )
         # rps clips the certified turn rate to pi; the robots may turn at the testbed's limit,
         # and the barrier should not be charged with slowing every turn in place.

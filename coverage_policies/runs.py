@@ -312,6 +312,7 @@ def run_testbed(
             safety_radius=safety_radius,
             magnitude_limit=magnitude_limit,
             boundary_points=bounds,
+            solver="osqp",  # the verified optimum, not the reference's early stop
         )
     si_to_uni_dyn, uni_to_si_states = create_si_to_uni_mapping(
         projection_distance=projection_distance, angular_velocity_limit=angular_velocity_limit

@@ -68,6 +68,34 @@ def dense_qp(
     return u
 
 
+# How every rps release sets cvxopt at import (barrier_certificates.py of 5f4b290, 8f00bdc,
+# b23069e): written out here, not taken from the package under test.
+RPS_CVXOPT = {"show_progress": False, "reltol": 1e-2, "feastol": 1e-2, "maxiters": 50}
+
+
+def loose_qp(
+    H: np.ndarray, f: np.ndarray, G: np.ndarray | None = None, h: np.ndarray | None = None
+) -> np.ndarray:
+    """The reference's own solve of ``min 1/2 u^T H u + f^T u`` s.t. ``G u <= h``: cvxopt
+    stopped at rps's tolerances, its last iterate whatever the status, rows as given."""
+    solvers = pytest.importorskip("cvxopt.solvers")
+    from cvxopt import matrix
+
+    args = [matrix(H), matrix(f)]
+    if G is not None:
+        args += [matrix(G), matrix(h)]
+    answer = solvers.qp(*args, options=dict(RPS_CVXOPT))
+    return np.array(answer["x"]).reshape(-1)
+
+
+def exact(factory, *args, **kwargs):
+    """A certificate that solves for the QP's optimum: opt-in ``solver="osqp"`` where the
+    default is the reference's early-stopped cvxopt (the quadprog names have no choice)."""
+    if "solver" in inspect.signature(factory).parameters:
+        kwargs["solver"] = "osqp"
+    return factory(*args, **kwargs)
+
+
 def kkt_stationarity(
     H: np.ndarray, f: np.ndarray, G: np.ndarray, h: np.ndarray, u: np.ndarray
 ) -> float:
@@ -141,12 +169,13 @@ def ref_si(
     radius: float,
     boundary: np.ndarray | None = None,
     unsafe_gamma: float | None = None,
+    solve=dense_qp,
 ) -> np.ndarray:
     """Classic: scale to 0.2, then min ||u - dxi||^2 over the pairs (and walls) only."""
     n = x.shape[1]
     u = scaled(dxi, 0.2).reshape(-1, order="F")
     A, b = si_rows(x, gamma, radius, boundary, unsafe_gamma)
-    return dense_qp(2 * np.eye(2 * n), -2 * u, A, b).reshape((2, n), order="F")
+    return solve(2 * np.eye(2 * n), -2 * u, A, b).reshape((2, n), order="F")
 
 
 def ref_v2_si(
@@ -156,6 +185,7 @@ def ref_v2_si(
     radius: float,
     limit: float,
     boundary: np.ndarray | None,
+    solve=dense_qp,
 ) -> np.ndarray:
     """V2: no scaling; pairs, walls, the octagon."""
     n = x.shape[1]
@@ -163,7 +193,7 @@ def ref_v2_si(
     Ao, bo = octagon_rows(n, limit, full_plus_x=boundary is None)
     A, b = np.vstack((A, Ao)), np.concatenate((b, bo))
     u = dxi.reshape(-1, order="F")
-    return dense_qp(2 * np.eye(2 * n), -2 * u, A, b).reshape((2, n), order="F")
+    return solve(2 * np.eye(2 * n), -2 * u, A, b).reshape((2, n), order="F")
 
 
 def ahead(poses: np.ndarray, distance: float) -> np.ndarray:
@@ -194,6 +224,7 @@ def ref_wheel(
     wheel_radius: float,
     boundary: np.ndarray | None = None,
     obstacles: np.ndarray | None = None,
+    solve=dense_qp,
 ) -> np.ndarray:
     """The differential-drive QP as the reference states it: ``A u >= b`` on wheel speeds."""
     n = poses.shape[1]
@@ -247,7 +278,7 @@ def ref_wheel(
     vhat = np.linalg.solve(D, dxu).reshape(-1, order="F")
     H = 2 * L_all.T @ L_all
     f = -2 * L_all.T @ L_all @ vhat
-    wheels = dense_qp(H, f, -A, -b).reshape((2, n), order="F")
+    wheels = solve(H, f, -A, -b).reshape((2, n), order="F")
     return D @ wheels
 
 
@@ -315,7 +346,7 @@ def test_classic_si_is_the_reference_optimum_and_holds(name, boundary, unsafe, s
     if seed == 2:
         x[:, 1] = x[:, 0] + [0.12, 0.0]  # one pair already inside the radius
     dxi = inward(rng, x, 0.4)  # longer than 0.2: the reference scales it first
-    certificate = getattr(bc, name)()
+    certificate = exact(getattr(bc, name))
     out = certificate(dxi, x)
     assert certificate.failures == 0
     gamma = 100
@@ -338,16 +369,16 @@ def test_classic_si_has_no_box_and_the_opt_in_has_one() -> None:
     # A pair 0.1 m apart under certificate2's unsafe gain 1e6: the reference's QP asks them
     # to separate at 34 m/s in total, far above magnitude_limit; nothing bounds that.
     x = np.array([[0.0, 0.1], [0.0, 0.0]])
-    certificate = bc.create_single_integrator_barrier_certificate2()
+    certificate = exact(bc.create_single_integrator_barrier_certificate2)
     out = certificate(np.zeros((2, 2)), x)
     need = -1e6 * (0.01 - 0.17**2) ** 3 / (2 * 0.1)
     np.testing.assert_allclose(out, [[-need / 2, need / 2], [0, 0]], atol=1e-6)
     assert need > 30
-    boxed = bc.create_single_integrator_barrier_certificate2(bound_components=True)
+    boxed = exact(bc.create_single_integrator_barrier_certificate2, bound_components=True)
     with pytest.warns(BarrierFailureWarning, match="QP failed. Commanding zero velocities."):
         np.testing.assert_array_equal(boxed(np.zeros((2, 2)), x), 0.0)
     # The nominal input is scaled to magnitude_limit first (direction kept).
-    alone = bc.create_single_integrator_barrier_certificate(magnitude_limit=0.1)
+    alone = exact(bc.create_single_integrator_barrier_certificate, magnitude_limit=0.1)
     np.testing.assert_allclose(
         alone(np.array([[3.0], [4.0]]), np.zeros((2, 1))), [[0.06], [0.08]], atol=1e-12
     )
@@ -359,7 +390,7 @@ def test_classic_si_answer_is_the_all_pairs_optimum_when_it_exceeds_the_pruning_
     rng = np.random.default_rng(4)
     x = spread_points(rng, 30, 0.2, (1.0, 0.6))
     x[:, 1] = x[:, 0] + [0.14, 0.0]
-    certificate = bc.create_single_integrator_barrier_certificate2()
+    certificate = exact(bc.create_single_integrator_barrier_certificate2)
     dxi = inward(rng, x, 0.2)
     out = certificate(dxi, x)
     assert np.max(np.abs(out)) > 0.2
@@ -385,7 +416,7 @@ def test_classic_unicycle_is_the_reference_optimum_and_holds(
     poses = poses_with_points(rng, n, 0.18, 0.05, (0.7, 0.5))
     points = ahead(poses, 0.05)
     dxu = np.vstack((rng.uniform(-0.3, 0.3, n), rng.uniform(-4, 4, n)))
-    certificate = getattr(bc, name)()
+    certificate = exact(getattr(bc, name))
     out = certificate(dxu, poses)
     assert certificate.failures == 0
     # The reference: point velocities, scaled to 0.2 (its SI default), certified with
@@ -401,10 +432,10 @@ def test_classic_unicycle_is_the_reference_optimum_and_holds(
 def test_classic_unicycle_ignores_magnitude_limit_unless_asked() -> None:
     poses = np.array([[0.0, 1.0], [0.0, 0.5], [0.0, 0.0]])
     dxu = np.array([[0.5, 0.0], [0.0, 0.0]])
-    default = bc.create_unicycle_barrier_certificate(magnitude_limit=0.1)(dxu, poses)
+    default = exact(bc.create_unicycle_barrier_certificate, magnitude_limit=0.1)(dxu, poses)
     np.testing.assert_allclose(default[0], [0.2, 0.0], atol=1e-12)  # the reference's 0.2
-    applied = bc.create_unicycle_barrier_certificate(
-        magnitude_limit=0.1, apply_magnitude_limit=True
+    applied = exact(
+        bc.create_unicycle_barrier_certificate, magnitude_limit=0.1, apply_magnitude_limit=True
     )(dxu, poses)
     np.testing.assert_allclose(applied[0], [0.1, 0.0], atol=1e-12)
 
@@ -433,7 +464,7 @@ def test_differential_drive_is_the_reference_optimum_and_holds(
         gaps = np.linalg.norm(points[:, :, None] - obstacles[:, None, :], axis=0)
         obstacles = obstacles[:, np.min(gaps, axis=0) > radius + 0.03]
         assert obstacles.shape[1] >= 2
-    certificate = getattr(module, name)()
+    certificate = exact(getattr(module, name))
     out = certificate(dxu, poses, obstacles if with_obstacles else np.empty(0))
     assert certificate.failures == 0, certificate.last_status
     expected = ref_wheel(
@@ -515,7 +546,7 @@ def test_v2_si_is_the_reference_optimum_holds_and_takes_points_or_poses(
         x[:, 0] = [1.62, 0.0]  # outside the wall margin 1.7 - 0.075
     dxi = inward(rng, x, 0.35)  # not scaled by V2: the octagon bounds the answer
     poses = np.vstack((x, rng.uniform(-np.pi, np.pi, n)))
-    certificate = getattr(v2, name)()
+    certificate = exact(getattr(v2, name))
     out = certificate(dxi, poses)
     assert certificate.failures == 0
     np.testing.assert_allclose(out, ref_v2_si(dxi, x, 100, 0.15, 0.2, boundary), atol=1e-6)
@@ -525,7 +556,7 @@ def test_v2_si_is_the_reference_optimum_holds_and_takes_points_or_poses(
     A, b = octagon_rows(n, 0.2, boundary is None)
     assert np.max(A @ out.reshape(-1, order="F") - b) <= TOL
     # (2, N) points and (3, N) poses: the same answer, from a fresh certificate too.
-    np.testing.assert_allclose(getattr(v2, name)()(dxi, x), out, atol=1e-9)
+    np.testing.assert_allclose(exact(getattr(v2, name))(dxi, x), out, atol=1e-9)
     # The classic module's V2 names are these.
     assert getattr(bc, name) is getattr(v2, name)
 
@@ -546,7 +577,7 @@ def test_v2_unicycle_is_the_reference_optimum_and_holds(
     point_radius = radius + 2 * distance
     poses = poses_with_points(rng, n, point_radius + 0.01, distance, (0.8, 0.55))
     dxu = np.vstack((rng.uniform(-0.3, 0.3, n), rng.uniform(-6, 6, n)))
-    certificate = getattr(v2, name)()
+    certificate = exact(getattr(v2, name))
     out = certificate(dxu, poses)
     assert certificate.failures == 0
     points = ahead(poses, distance)
@@ -563,7 +594,7 @@ def test_v2_unicycle_with_boundary_obstacles_as_the_reference_and_static_opt_in(
     poses = poses_with_points(rng, 8, 0.2, 0.03, (0.8, 0.5))
     obstacles = np.array([[1.3, -1.2, 0.0], [0.7, -0.7, 0.9]])
     dxu = np.vstack((rng.uniform(0.1, 0.2, 8), rng.uniform(-1, 1, 8)))
-    certificate = v2.create_uni_barrier_certificate_with_boundary()
+    certificate = exact(v2.create_uni_barrier_certificate_with_boundary)
     out = certificate(dxu, poses, obstacles=obstacles)
     # The reference: obstacles are extra single integrators with zero nominal velocity.
     points = np.hstack((ahead(poses, 0.03), obstacles))
@@ -574,7 +605,7 @@ def test_v2_unicycle_with_boundary_obstacles_as_the_reference_and_static_opt_in(
     # static_obstacles it keeps the radius.
     closest = {}
     for static in (False, True):
-        cert = v2.create_uni_barrier_certificate_with_boundary(static_obstacles=static)
+        cert = exact(v2.create_uni_barrier_certificate_with_boundary, static_obstacles=static)
         pose = np.array([[-0.6, 1.0], [0.0, -0.6], [0.0, np.pi]])
         obstacle = np.array([[0.0], [0.0]])
         gap = np.inf
@@ -597,18 +628,18 @@ def test_v2_unicycle_with_boundary_obstacles_as_the_reference_and_static_opt_in(
 
 def test_v2_octagon_and_one_robot_are_as_the_reference() -> None:
     far = np.array([[0.0, 1.0], [0.0, 0.5]])
-    si = v2.create_si_barrier_certificate()
+    si = exact(v2.create_si_barrier_certificate)
     # The +x face of create_si_barrier_certificate is at m, the others at m cos(pi / 8).
     out = si(np.array([[5.0, -5.0], [0.0, 0.0]]), far)
     np.testing.assert_allclose(out[0], [0.2, -0.2 * math.cos(math.pi / 8)], atol=1e-9)
-    walls = v2.create_si_barrier_certificate_with_boundary()
+    walls = exact(v2.create_si_barrier_certificate_with_boundary)
     out = walls(np.array([[5.0, -5.0], [0.0, 0.0]]), far)
     np.testing.assert_allclose(out[0], [0.2 * math.cos(math.pi / 8)] * 2 * np.array([1, -1]))
     np.testing.assert_array_equal(walls.boundary, V2_SI_WALLS)
     # Fewer than two robots: the nominal input comes back untouched (no octagon, no walls).
     for certificate, x in ((si, np.zeros((3, 1))), (walls, np.array([[1.69], [0.0]]))):
         np.testing.assert_array_equal(certificate(np.array([[3.0], [1.0]]), x), [[3.0], [1.0]])
-    uni = v2.create_uni_barrier_certificate_with_boundary()
+    uni = exact(v2.create_uni_barrier_certificate_with_boundary)
     lone = np.array([[9.0], [9.0]])
     np.testing.assert_array_equal(uni(lone, np.zeros((3, 1)), obstacles=np.ones((2, 4))), lone)
 
@@ -665,18 +696,23 @@ def test_solve_qp_is_the_reference_helper(seed: int) -> None:
     vhat = rng.normal(0, 0.3, (2, n))
     A = rng.normal(0, 1, (12, 2 * n))
     b = rng.uniform(0.01, 0.2, 12)
-    out = bc._solve_qp(n, vhat, A, b)
+    out = bc._solve_qp(n, vhat, A, b, solver="osqp")
     expected = dense_qp(2 * np.eye(2 * n), -2 * vhat.reshape(-1, order="F"), A, b)
     assert out.shape == (2, n)
     np.testing.assert_allclose(out.reshape(-1, order="F"), expected, atol=1e-6)
     assert np.max(A @ out.reshape(-1, order="F") - b) <= TOL
     # The sensor example's form: one robot, a (2,) nominal, b of shape (K,).
     single = v2._solve_qp(1, np.array([0.3, 0.0]), np.array([[1.0, 0.0]]), np.array([0.1]))
-    np.testing.assert_allclose(single, [[0.1], [0.0]], atol=1e-9)
+    np.testing.assert_allclose(single, [[0.1], [0.0]], atol=3e-4)  # cvxopt's loose stop
     # Infeasible: None, nothing warned.
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert v2._solve_qp(1, np.zeros(2), np.array([[1.0, 0], [-1.0, 0]]), [-1.0, -1.0]) is None
+        assert (
+            v2._solve_qp(
+                1, np.zeros(2), np.array([[1.0, 0], [-1.0, 0]]), [-1.0, -1.0], solver="osqp"
+            )
+            is None
+        )
 
 
 def test_solve_qp_names_the_bad_argument() -> None:
@@ -686,6 +722,139 @@ def test_solve_qp_names_the_bad_argument() -> None:
         v2._solve_qp(2, np.zeros((2, 2)), np.zeros((3, 4)), np.zeros(2))
     with pytest.raises(ValueError, match="vhat must have 2 N = 6 entries"):
         v2._solve_qp(3, np.zeros((2, 2)), np.zeros((3, 4)), np.zeros(3))
+
+
+# --- the default solve: the reference's cvxopt, stopped where rps stops it --------------------
+
+
+def assert_loose_not_optimal(out: np.ndarray, loose: np.ndarray, optimum: np.ndarray) -> None:
+    """The default is the reference's early stop to rounding, and measurably not the optimum."""
+    np.testing.assert_allclose(out, loose, atol=1e-9)
+    assert np.max(np.abs(out - optimum)) > 1e-4
+
+
+@pytest.mark.parametrize(("name", "boundary", "unsafe"), CLASSIC_SI)
+def test_classic_si_default_is_the_reference_cvxopt_stop(name, boundary, unsafe) -> None:
+    rng = np.random.default_rng(70)
+    x = spread_points(rng, 14, 0.18, (0.7, 0.5))
+    dxi = inward(rng, x, 0.4)
+    certificate = getattr(bc, name)()
+    out = certificate(dxi, x)
+    assert certificate.failures == 0
+    loose = ref_si(dxi, x, 100, 0.17, boundary, unsafe, solve=loose_qp)
+    assert_loose_not_optimal(out, loose, ref_si(dxi, x, 100, 0.17, boundary, unsafe))
+    # An interior point: every certified row holds strictly.
+    A, b = si_rows(x, 100, 0.17, boundary, unsafe)
+    assert np.max(A @ out.reshape(-1, order="F") - b) < 0
+
+
+def test_classic_unicycle_and_wheel_default_are_the_reference_cvxopt_stop() -> None:
+    rng = np.random.default_rng(71)
+    n = 12
+    poses = poses_with_points(rng, n, 0.18, 0.05, (0.7, 0.5))
+    dxu = np.vstack((rng.uniform(-0.3, 0.3, n), rng.uniform(-4, 4, n)))
+    out = bc.create_unicycle_barrier_certificate_with_boundary()(dxu, poses)
+    points, nominal = ahead(poses, 0.05), uni_to_point(dxu, poses, 0.05)
+    loose = ref_si(nominal, points, 100, 0.17, ARENA, solve=loose_qp)
+    optimum = ref_si(nominal, points, 100, 0.17, ARENA)
+    assert_loose_not_optimal(
+        out, point_to_uni(loose, poses, 0.05, np.pi), point_to_uni(optimum, poses, 0.05, np.pi)
+    )
+    wheel = {
+        "gamma": 150,
+        "radius": 0.17,
+        "distance": 0.05,
+        "disturbance": 5,
+        "wheel_limit": 12.5,
+        "base_length": 0.105,
+        "wheel_radius": 0.016,
+        "boundary": ARENA,
+    }
+    poses = poses_with_points(rng, 10, 0.21, 0.05, (0.8, 0.5))
+    dxu = np.vstack((rng.uniform(-0.2, 0.2, 10), rng.uniform(-3, 3, 10)))
+    certificate = bc.create_unicycle_differential_drive_barrier_certificate_with_boundary()
+    out = certificate(dxu, poses)
+    assert certificate.failures == 0
+    np.testing.assert_allclose(out, ref_wheel(dxu, poses, **wheel, solve=loose_qp), atol=1e-9)
+    # quadprog's name solves exactly, as the reference's quadprog does.
+    exact_wheel = bc.create_unicycle_differential_drive_barrier_certificate()(dxu, poses)
+    wheel["boundary"] = None
+    np.testing.assert_allclose(exact_wheel, ref_wheel(dxu, poses, **wheel), atol=2e-4)
+
+
+@pytest.mark.parametrize(("name", "boundary"), V2_SI)
+def test_v2_si_default_is_the_reference_cvxopt_stop(name, boundary) -> None:
+    rng = np.random.default_rng(72)
+    x = spread_points(rng, 14, 0.16, (0.7, 0.5))
+    dxi = inward(rng, x, 0.35)
+    certificate = getattr(v2, name)()
+    out = certificate(dxi, x)
+    assert certificate.failures == 0
+    assert certificate.last_status == "optimal"  # V2 takes nothing else
+    loose = ref_v2_si(dxi, x, 100, 0.15, 0.2, boundary, solve=loose_qp)
+    assert_loose_not_optimal(out, loose, ref_v2_si(dxi, x, 100, 0.15, 0.2, boundary))
+
+
+@pytest.mark.parametrize(("name", "gamma", "radius", "distance", "boundary"), V2_UNI)
+def test_v2_unicycle_default_is_the_reference_cvxopt_stop(
+    name, gamma, radius, distance, boundary
+) -> None:
+    rng = np.random.default_rng(73)
+    n = 12
+    point_radius = radius + 2 * distance
+    poses = poses_with_points(rng, n, point_radius + 0.01, distance, (0.8, 0.55))
+    dxu = np.vstack((rng.uniform(-0.3, 0.3, n), rng.uniform(-6, 6, n)))
+    out = getattr(v2, name)()(dxu, poses)
+    points, nominal = ahead(poses, distance), uni_to_point(dxu, poses, distance)
+    loose = ref_v2_si(nominal, points, gamma, point_radius, 0.2, boundary, solve=loose_qp)
+    optimum = ref_v2_si(nominal, points, gamma, point_radius, 0.2, boundary)
+    assert_loose_not_optimal(
+        out,
+        point_to_uni(loose, poses, distance, np.inf),
+        point_to_uni(optimum, poses, distance, np.inf),
+    )
+
+
+def test_v2_solve_qp_default_is_the_reference_cvxopt_stop_and_none_when_not_optimal() -> None:
+    rng = np.random.default_rng(74)
+    n = 5
+    vhat = rng.normal(0, 0.3, (2, n))
+    A = rng.normal(0, 1, (12, 2 * n))
+    b = rng.uniform(0.01, 0.2, 12)
+    H, f = 2 * np.eye(2 * n), -2 * vhat.reshape(-1, order="F")
+    out = v2._solve_qp(n, vhat, A, b).reshape(-1, order="F")
+    np.testing.assert_allclose(out, loose_qp(H, f, A, b), atol=1e-9)
+    assert np.max(np.abs(out - dense_qp(H, f, A, b))) > 1e-5
+    # Infeasible: cvxopt does not reach 'optimal' in 50 iterations, V2 returns None.
+    infeasible = (np.array([[1.0, 0], [-1.0, 0]]), np.array([-1.0, -1.0]))
+    assert v2._solve_qp(1, np.zeros(2), *infeasible) is None
+
+
+def test_an_infeasible_classic_qp_takes_cvxopts_stop_outside_it() -> None:
+    # A robot past the wall margin, every component boxed by 0.2 m/s: the wall asks for more.
+    x, dxi = np.array([[1.75], [0.0]]), np.array([[0.1], [0.0]])
+    classic = bc.create_single_integrator_barrier_certificate_with_boundary(bound_components=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = classic(dxi, x)
+    # cvxopt stops 'optimal' at feastol 1e-2 outside the box it was given, as the reference's
+    # does: nothing brakes, and the answer breaks the box by 0.16 m/s.
+    assert (classic.failures, classic.last_status) == (0, "optimal")
+    assert out[0, 0] == pytest.approx(-0.36, abs=0.01)
+    assert classic.last_residual == pytest.approx(0.16, abs=0.01)
+    # (V2 takes only 'optimal' and brakes otherwise: the failure test below.)
+
+
+def test_the_reference_solve_leaves_cvxopt_global_options_alone() -> None:
+    solvers = pytest.importorskip("cvxopt.solvers")
+    before = dict(solvers.options)
+    x = np.array([[0.0, 0.2], [0.0, 0.0]])
+    v2.create_si_barrier_certificate()(np.array([[0.2, -0.2], [0.0, 0.0]]), x)
+    assert dict(solvers.options) == before
+    with pytest.raises(
+        ValueError, match=r"solver must be one of \('cvxopt', 'osqp'\); got 'mosek'"
+    ):
+        bc.create_single_integrator_barrier_certificate(solver="mosek")
 
 
 # --- messages and failures ---------------------------------------------------------------------

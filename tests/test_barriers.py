@@ -218,7 +218,7 @@ def listener() -> _Listener:
 
 
 def test_unsafe_start_brakes_counts_and_warns_with_a_fixed_text(listener: _Listener) -> None:
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     certificate.brake_on_unsafe_start = True
     x = np.array([[0.0, 0.1, 1.0], [0.0, 0.0, 0.0]])  # robots 0 and 1 closer than 0.17
     dxi = np.array([[0.1, -0.1, 0.1], [0.0, 0.0, 0.1]])
@@ -251,7 +251,7 @@ def test_unsafe_start_brakes_counts_and_warns_with_a_fixed_text(listener: _Liste
     assert "robots 0 and 1 at 0.1 m" in listener.messages[0]
     assert "robots 0 and 1 at 0.1 m" in certificate.last_status
     # A second certificate counts on its own (no shared state).
-    other = bc.create_single_integrator_barrier_certificate()
+    other = bc.create_single_integrator_barrier_certificate(solver="osqp")
     other.brake_on_unsafe_start = True
     assert other.failures == 0
     with pytest.warns(BarrierFailureWarning):
@@ -260,7 +260,7 @@ def test_unsafe_start_brakes_counts_and_warns_with_a_fixed_text(listener: _Liste
 
 
 def test_unsafe_start_is_certified_by_default_and_pushes_apart() -> None:
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     x = np.array([[0.0, 0.1], [0.0, 0.0]])
     out = certificate(np.array([[0.2, -0.2], [0.0, 0.05]]), x)  # nominal: straight together
     assert certificate.failures == 0
@@ -273,12 +273,14 @@ def test_robot_outside_the_boundary_comes_back_or_brakes_with_the_box() -> None:
     x = np.array([[0.0, 1.7], [0.0, 0.0]])
     # 0.185 m past the wall margin. Classic rps has no box: the wall asks for
     # u_x <= 0.4 gamma (-0.185)^3 = -0.253 m/s, and the QP delivers it.
-    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
     out = certificate(np.full((2, 2), 0.1), x)
     assert certificate.failures == 0
     assert out[0, 1] == pytest.approx(0.4 * GAMMA * (1.6 - RADIUS / 2 - 1.7) ** 3, abs=1e-6)
     # With the opt-in box (|u| <= 0.2) coming back fast enough is impossible.
-    boxed = bc.create_single_integrator_barrier_certificate_with_boundary(bound_components=True)
+    boxed = bc.create_single_integrator_barrier_certificate_with_boundary(
+        solver="osqp", bound_components=True
+    )
     with pytest.warns(BarrierFailureWarning, match="QP failed"):
         out = boxed(np.full((2, 2), 0.1), x)
     np.testing.assert_array_equal(out, 0.0)
@@ -290,7 +292,7 @@ def test_infeasible_qp_from_a_safe_start_brakes() -> None:
     # Two robots in a narrow corridor, both inside the wall margin: the walls push them
     # together faster than the pair constraint (h ~ 0) allows.
     certificate = bc.create_single_integrator_barrier_certificate_with_boundary(
-        boundary_points=[-1.0, 1.0, -0.15, 0.15]
+        solver="osqp", boundary_points=[-1.0, 1.0, -0.15, 0.15]
     )
     x = np.array([[0.0, 0.0], [0.1, 0.1 - 0.1705]])
     with pytest.warns(BarrierFailureWarning, match="QP failed"):
@@ -301,26 +303,26 @@ def test_infeasible_qp_from_a_safe_start_brakes() -> None:
 
 
 def test_nan_and_inf_raise_value_error_naming_the_argument() -> None:
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     x = np.array([[0.0, 1.0], [0.0, 0.0]])
     with pytest.raises(ValueError, match=r"dxi contains NaN/inf \(column\(s\) \[1\]\)"):
         certificate(np.array([[0.0, np.nan], [0.0, 0.0]]), x)
     with pytest.raises(ValueError, match=r"^x contains NaN/inf"):
         certificate(np.zeros((2, 2)), np.array([[0.0, np.inf], [0.0, 0.0]]))
-    unicycle = bc.create_unicycle_barrier_certificate()
+    unicycle = bc.create_unicycle_barrier_certificate(solver="osqp")
     with pytest.raises(ValueError, match=r"^dxu contains NaN/inf"):
         unicycle(np.array([[np.nan, 0.0], [0.0, 0.0]]), np.zeros((3, 2)))
 
 
 def test_wrong_shapes_raise_value_error_with_expected_and_actual() -> None:
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     with pytest.raises(ValueError, match=r"dxi must have shape \(2, N\); got \(3, 4\)"):
         certificate(np.zeros((3, 4)), np.zeros((2, 4)))
     with pytest.raises(ValueError, match=r"x must have shape \(2, 4\); got \(2, 3\)"):
         certificate(np.zeros((2, 4)), np.zeros((2, 3)))
     with pytest.raises(ValueError, match=r"x must have shape \(2, 4\); got \(4,\)"):
         certificate(np.zeros((2, 4)), np.zeros(4))
-    unicycle = bc.create_uni_barrier_certificate_with_boundary()
+    unicycle = bc.create_uni_barrier_certificate_with_boundary(solver="osqp")
     with pytest.raises(ValueError, match=r"x must have shape \(3, 2\); got \(2, 2\)"):
         unicycle(np.zeros((2, 2)), np.zeros((2, 2)))
 
@@ -335,7 +337,7 @@ def test_bad_parameters_raise_value_error() -> None:
 
 
 def test_inputs_are_not_modified_and_integer_inputs_work() -> None:
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     dxi = np.array([[3, -3], [0, 0]])  # integer, far over the magnitude limit
     x = np.array([[0, 1], [0, 0]])
     before = dxi.copy()
@@ -378,7 +380,7 @@ def test_no_global_solver_options_are_changed() -> None:
 
 @pytest.mark.parametrize("offset", [0.0, 0.02])
 def test_head_on_single_integrators_never_come_closer_than_the_radius(offset: float) -> None:
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     x = np.array([[-0.6, 0.6], [0.0, offset]])
     goals = x[:, ::-1].copy()
     closest = math.inf
@@ -407,7 +409,7 @@ def test_head_on_single_integrators_never_come_closer_than_the_radius(offset: fl
 def test_robot_driven_at_a_wall_stays_inside_bound_minus_half_radius(
     start: tuple[float, float], push: tuple[float, float], axis: int, bound: float
 ) -> None:
-    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
     x = np.array([[start[0]], [start[1]]])
     limit = abs(bound) - certificate.safety_radius / 2
     farthest = 0.0
@@ -523,7 +525,7 @@ def all_wall_violation(x: np.ndarray, u: np.ndarray) -> float:
 
 
 def test_packed_crowd_of_200_is_certified_without_braking_for_several_steps() -> None:
-    certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+    certificate = bc.create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
     x, _ = packed_crowd(seed=11)
     goals = x[:, np.random.default_rng(11).permutation(x.shape[1])]
     for step in range(4):
@@ -599,11 +601,11 @@ def test_warm_start_gives_the_cold_answer(seed: int) -> None:
     rng = np.random.default_rng(200 + seed)
     x = random_points(rng, 50, spacing=0.175, width=2.4, height=1.5)
     dxi = compressing_nominal(rng, x)
-    warm = bc.create_single_integrator_barrier_certificate()
+    warm = bc.create_single_integrator_barrier_certificate(solver="osqp")
     warm(dxi, x)  # the previous call the warm start comes from
     x_next = x + DT * warm(dxi, x)
     dxi_next = compressing_nominal(rng, x_next)
-    cold = bc.create_single_integrator_barrier_certificate()
+    cold = bc.create_single_integrator_barrier_certificate(solver="osqp")
     cold.warm_start = False
     answer_cold = cold(dxi_next, x_next)
     answer_warm = warm(dxi_next, x_next)
@@ -632,7 +634,7 @@ def test_same_call_sequence_gives_bit_identical_answers() -> None:
     x0, dxi = packed_crowd(seed=8)
     runs = []
     for _ in range(2):
-        certificate = bc.create_single_integrator_barrier_certificate_with_boundary()
+        certificate = bc.create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
         x, answers = x0.copy(), []
         for _ in range(3):
             out = certificate(dxi, x)
@@ -687,7 +689,7 @@ def test_the_solver_never_writes_to_stdout(capfd: pytest.CaptureFixture[str]) ->
     result = solve_barrier_qp(problem)
     assert result.ok
     crowd_x, crowd_dxi = packed_crowd(seed=1)
-    bc.create_single_integrator_barrier_certificate_with_boundary()(crowd_dxi, crowd_x)
+    bc.create_single_integrator_barrier_certificate_with_boundary(solver="osqp")(crowd_dxi, crowd_x)
     captured = capfd.readouterr()
     assert captured.out == ""
 
@@ -702,7 +704,7 @@ def test_unknown_preset_raises() -> None:
     )
     with pytest.raises(ValueError, match="preset must be one of"):
         solve_barrier_qp(problem, preset="quick")
-    certificate = bc.create_single_integrator_barrier_certificate()
+    certificate = bc.create_single_integrator_barrier_certificate(solver="osqp")
     certificate.solver_preset = "quick"
     with pytest.raises(ValueError, match="solver_preset must be one of"):
         certificate(np.array([[0.1, -0.1], [0.0, 0.0]]), np.array([[0.0, 0.2], [0.0, 0.0]]))

@@ -227,7 +227,9 @@ def test_a_braking_certificate_is_counted_in_the_testbed_report() -> None:
     robotarium = kinematic(np.array([[1.75], [0.0], [0.0]]))  # far past the wall margin
     # With every component bounded by 0.2 m/s (opt-in; classic rps has no such bound) the
     # robot cannot come back as fast as the wall asks: the QP is infeasible.
-    certificate = create_single_integrator_barrier_certificate_with_boundary(bound_components=True)
+    certificate = create_single_integrator_barrier_certificate_with_boundary(
+        bound_components=True, solver="osqp"
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         for _ in range(3):

@@ -323,7 +323,7 @@ def test_egl_probe_starts_one_child_and_that_child_starts_none(
     monkeypatch.setattr(video.egl.subprocess, "run", counting_run)
     monkeypatch.setenv("LIBGL_ALWAYS_SOFTWARE", "1")  # a new environment: not the cached probe
     monkeypatch.setattr(video.egl, "EGL_PROBE_TIMEOUT", 60.0)
-    ok, reason = egl_status()
+    _, reason = egl_status()
     assert len(started) == 1, started
     assert "did not finish" not in reason
     # Inside the child, neither question starts anything.

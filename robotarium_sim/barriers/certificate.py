@@ -34,6 +34,7 @@ from robotarium_sim.barriers.qp import (
     si_row_count,
     start_violation,
 )
+from robotarium_sim.barriers.reference_solve import checked_qp_solver, solve_like_reference
 from robotarium_sim.barriers.solver import (
     PRESETS,
     RESIDUAL_TOLERANCE,
@@ -127,8 +128,18 @@ class BarrierCertificate:
         constraints then demand that too-close points separate, and walls that outside points
         come back), and only an infeasible QP or a solver failure brakes; this lets robots
         recover, as the reference does. ``True``: any such start brakes at once.
+    solver : str
+        ``"osqp"`` (default): the complete QP's optimum, pruned, sparse and verified
+        (:mod:`robotarium_sim.barriers.solver`). ``"cvxopt"``: the reference's own solve,
+        cvxopt stopped at rps's tolerances on the complete QP
+        (:mod:`robotarium_sim.barriers.reference_solve`); the rps names that the reference
+        solves with cvxopt take it by default.
+    accept_unconverged : bool
+        With ``solver="cvxopt"``: take cvxopt's last iterate whatever its status (classic and
+        v1.0.0 rps); ``False`` (default, V2.0.0 rps): a status other than 'optimal' brakes.
     solver_preset : str
-        ``"fast"`` (default) or ``"legacy"`` (:mod:`robotarium_sim.barriers.solver`).
+        ``"fast"`` (default) or ``"legacy"``, for ``solver="osqp"``
+        (:mod:`robotarium_sim.barriers.solver`).
     warm_start : bool
         Start each solve from the previous call's answer (default ``True``). The answer then
         depends on the sequence of calls, deterministically; :meth:`reset` forgets it.
@@ -146,6 +157,8 @@ class BarrierCertificate:
         self.warn_once = False
         self.tolerance = tolerance
         self.brake_on_unsafe_start = False
+        self.solver = "osqp"
+        self.accept_unconverged = False
         self.solver_preset = "fast"
         self.warm_start = True
         self.failures = 0
@@ -179,7 +192,19 @@ class BarrierCertificate:
             )
         return np.zeros((2, n))
 
+    @property
+    def solves_like_reference(self) -> bool:
+        """Whether this certificate solves the complete QP with the reference's cvxopt."""
+        return checked_qp_solver(self.solver) == "cvxopt"
+
     def _solve(self, problem: qpsolvers.Problem, keys: np.ndarray | None = None) -> QPResult:
+        if self.solves_like_reference:
+            self.last_problem = problem
+            result = solve_like_reference(problem, accept_unconverged=self.accept_unconverged)
+            self.last_result = result
+            self.last_residual = result.residual
+            self.last_status = result.status
+            return result
         if self.solver_preset not in PRESETS:
             raise ValueError(f"solver_preset must be one of {PRESETS}; got {self.solver_preset!r}")
         self.last_problem = problem
@@ -325,6 +350,7 @@ class SingleIntegratorBarrierCertificate(BarrierCertificate):
                 safety_radius=self.safety_radius,
                 magnitude_limit=self.magnitude_limit,
                 boundary=self.boundary,
+                prune=not self.solves_like_reference,
                 cutoff=cutoff,
                 box=self.box,
                 octagon=self.octagon,
@@ -558,6 +584,7 @@ class WheelSpaceUnicycleBarrierCertificate(BarrierCertificate):
             wheel_velocity_limit=self.wheel_velocity_limit,
             disturbance=self.disturbance,
             magnitude_limit=self.magnitude_limit,
+            prune=not self.solves_like_reference,
             cutoff=self.pair_cutoff,
             obstacles=fixed,
         )

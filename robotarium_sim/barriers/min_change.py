@@ -2,7 +2,9 @@
 
 V2 rps exposes its QP helper, and its examples build their own barrier constraints on it
 (``from rps.utilities.barrier_certificates import _solve_qp``): :func:`solve_min_change_qp`
-has that call form and return value on this package's solver (sparse, OSQP, verified to
+has that call form and return value, solved by default as the reference solves it (cvxopt
+stopped at rps's tolerances, :mod:`robotarium_sim.barriers.reference_solve`) or, opt-in, on
+this package's solver (sparse, OSQP, verified to
 :data:`~robotarium_sim.barriers.solver.RESIDUAL_TOLERANCE`), with no global solver options.
 """
 
@@ -12,6 +14,7 @@ import numpy as np
 import qpsolvers
 import scipy.sparse as sp
 
+from robotarium_sim.barriers.reference_solve import checked_qp_solver, solve_like_reference
 from robotarium_sim.barriers.solver import solve_barrier_qp
 
 
@@ -61,12 +64,15 @@ def build_min_change_qp(vhat: object, A: object, b: object) -> qpsolvers.Problem
 
 
 # The reference's argument names (N, vhat, A, b), so that keyword calls work too.
-def solve_min_change_qp(N: int, vhat: object, A: object, b: object) -> np.ndarray | None:
+def solve_min_change_qp(
+    N: int, vhat: object, A: object, b: object, *, solver: str = "cvxopt"
+) -> np.ndarray | None:
     """Solve :func:`build_min_change_qp`; the answer ``(2, N)``, or ``None`` when it fails.
 
-    The call form and return value of V2 rps ``_solve_qp(N, vhat, A, b)``: ``None`` when the
-    QP is infeasible or not solved to the residual tolerance (the reference: when cvxopt's
-    status is not 'optimal'). Nothing is warned or counted here; callers decide.
+    The call form and return value of V2 rps ``_solve_qp(N, vhat, A, b)``. ``solver``
+    (keyword-only): ``"cvxopt"`` (default), the reference's solve, ``None`` when cvxopt's
+    status is not 'optimal'; opt-in ``"osqp"``, ``None`` when the QP is infeasible or not
+    solved to the residual tolerance. Nothing is warned or counted here; callers decide.
 
     Raises
     ------
@@ -78,7 +84,10 @@ def solve_min_change_qp(N: int, vhat: object, A: object, b: object) -> np.ndarra
     problem = build_min_change_qp(vhat, A, b)
     if problem.q.size != 2 * N:
         raise ValueError(f"vhat must have 2 N = {2 * N} entries; got {problem.q.size}")
-    result = solve_barrier_qp(problem)
+    if checked_qp_solver(solver) == "cvxopt":
+        result = solve_like_reference(problem, accept_unconverged=False)
+    else:
+        result = solve_barrier_qp(problem)
     if not result.ok or result.x is None:
         return None
     return result.x.reshape((2, N), order="F")

@@ -55,18 +55,26 @@ boundary_points=[-1.6, 1.6, -1.0, 1.0]``)
 ``rps.utilities.barrier_certificates2.create_robust_barriers`` is the differential-drive
 certificate again (:mod:`robotarium_sim.utilities.barrier_certificates2`).
 
+How they solve
+    The names the reference solves with cvxopt (all but
+    ``create_unicycle_differential_drive_barrier_certificate`` and ``create_robust_barriers``,
+    which use quadprog) do so here too by default: cvxopt stopped at rps's ``reltol =
+    feastol = 1e-2`` and 50 iterations, on the complete QP, cvxopt's last iterate taken
+    whatever its status (:mod:`robotarium_sim.barriers.reference_solve`; options are passed
+    per call, the reference sets them globally at import). That stop lies inside the safe set,
+    short of the constraints, so robots brake earlier than at the optimum, as on the
+    reference. Opt-in, keyword-only ``solver="osqp"``: the QP sparse and pruned (pairs, walls
+    and obstacle points that cannot bind are left out; without a box the answer is checked
+    against what was left out and the QP rebuilt when needed, so the answer is always the
+    all-pairs optimum), solved with OSQP to a verified residual of 1e-6 and duality gap of
+    1e-6. The quadprog names always solve that way (quadprog's answer is the exact optimum).
+
 Deliberate differences from the reference (all names)
-    * The QP is sparse and pruned (pairs, walls and obstacle points that cannot bind are left
-      out; without a box the answer is checked against what was left out and the QP rebuilt
-      when needed, so the answer is always the all-pairs optimum) and solved with OSQP to a
-      verified residual of 1e-6 and duality gap of 1e-6, instead of cvxopt with
-      ``reltol = feastol = 1e-2`` and 50 iterations (or quadprog); no global solver option
-      is changed (the reference changes cvxopt's for everyone at import).
-    * When the QP is infeasible or not solved, every robot brakes (zero velocity), the event is
-      counted (``failures``, the testbed's report) and warned (``BarrierFailureWarning``,
-      ``"<name>: QP failed. Commanding zero velocities."``, the V2 reference's words). The
-      classic reference has no such path: it returns cvxopt's unconverged iterate or raises
-      from quadprog ("constraints are inconsistent").
+    * When the QP is infeasible or not solved (OSQP), or cvxopt raises (a singular KKT
+      system), every robot brakes (zero velocity), the event is counted (``failures``, the
+      testbed's report) and warned (``BarrierFailureWarning``, ``"<name>: QP failed.
+      Commanding zero velocities."``, the V2 reference's words). The classic reference has no
+      such path: it raises, from cvxopt or from quadprog ("constraints are inconsistent").
     * Inputs are never modified (the reference scales ``dxi`` in place); arguments are
       validated with ``ValueError`` naming the argument (``TypeError`` for a non-integer
       ``max_num_*`` or a missing ``obstacles``) instead of ``assert``. Values the reference's
@@ -81,14 +89,16 @@ Deliberate differences from the reference (all names)
       v1.0.0 does not, nor do we. v1.0.0's
       ``create_unicycle_differential_drive_barrier_certificate`` calls quadprog without
       importing it (a ``NameError`` there); here it works as in the classic release.
-    * Each certificate starts its solve from its previous answer (deterministically; the same
-      calls give the same bits; ``reset()`` forgets it).
+    * With ``solver="osqp"`` each certificate starts its solve from its previous answer
+      (deterministically; the same calls give the same bits; ``reset()`` forgets it).
 
 A star import (``from rps.utilities.barrier_certificates import *``) also gives rps's
 transformations (``create_si_to_uni_mapping``, ...) and ``np``, as the reference's does.
 """
 
 from __future__ import annotations
+
+from typing import TypeVar
 
 import numpy as np
 
@@ -102,6 +112,7 @@ from robotarium_sim.barriers.certificate import (
 )
 from robotarium_sim.barriers.failures import BarrierFailureWarning
 from robotarium_sim.barriers.min_change import solve_min_change_qp
+from robotarium_sim.barriers.reference_solve import checked_qp_solver
 from robotarium_sim.constants import (
     ARENA,
     BASE_LENGTH,
@@ -148,6 +159,10 @@ __all__ = [
     "np",
 ]
 
+CertificateT = TypeVar(
+    "CertificateT", SingleIntegratorBarrierCertificate, WheelSpaceUnicycleBarrierCertificate
+)
+
 #: The arena ``[xmin, xmax, ymin, ymax]``; a tuple so that no default can be mutated.
 DEFAULT_BOUNDARY = ARENA
 
@@ -162,9 +177,10 @@ def _si(
     magnitude_limit: float,
     boundary_points: object | None,
     bound_components: bool,
+    solver: str,
     unsafe_barrier_gain: float | None = None,
 ) -> SingleIntegratorBarrierCertificate:
-    return SingleIntegratorBarrierCertificate(
+    certificate = SingleIntegratorBarrierCertificate(
         barrier_gain=barrier_gain,
         safety_radius=safety_radius,
         magnitude_limit=magnitude_limit,
@@ -174,6 +190,15 @@ def _si(
         box=bound_components,
         unsafe_barrier_gain=unsafe_barrier_gain,
     )
+    return _solved_as(certificate, solver)
+
+
+def _solved_as(certificate: CertificateT, solver: str) -> CertificateT:
+    """``certificate`` solving with ``solver``; with cvxopt, as the classic reference reads
+    cvxopt's answer: its last iterate, whatever the status."""
+    certificate.solver = checked_qp_solver(solver)
+    certificate.accept_unconverged = True
+    return certificate
 
 
 def _projected(
@@ -185,6 +210,7 @@ def _projected(
     boundary_points: object | None,
     apply_magnitude_limit: bool,
     bound_components: bool,
+    solver: str,
     unsafe_barrier_gain: float | None = None,
 ) -> ProjectedUnicycleBarrierCertificate:
     projection_distance = checked_gain("projection_distance", projection_distance)
@@ -196,6 +222,7 @@ def _projected(
         limit if apply_magnitude_limit else MAX_LINEAR_VELOCITY,
         boundary_points,
         bound_components,
+        solver,
         unsafe_barrier_gain,
     )
     return ProjectedUnicycleBarrierCertificate(inner, projection_distance=projection_distance)
@@ -207,6 +234,7 @@ def create_single_integrator_barrier_certificate(
     magnitude_limit: float = 0.2,
     *,
     bound_components: bool = False,
+    solver: str = "cvxopt",
 ) -> SingleIntegratorBarrierCertificate:
     """Certificate ``f(dxi (2, N), x (2, N)) -> dxi_safe (2, N)`` keeping points apart.
 
@@ -216,6 +244,11 @@ def create_single_integrator_barrier_certificate(
         ``gamma``, the radius between points, and the speed the nominal input is scaled to.
     bound_components : bool, keyword-only
         Opt-in: also bound every component of the answer by ``magnitude_limit``.
+    solver : {"cvxopt", "osqp"}, keyword-only
+        ``"cvxopt"`` (default): the reference's solve, cvxopt stopped at rps's tolerances on
+        the complete QP, its last iterate taken whatever the status
+        (:mod:`robotarium_sim.barriers.reference_solve`). Opt-in ``"osqp"``: the QP's optimum,
+        verified to a residual and a duality gap of 1e-6.
     """
     return _si(
         "create_single_integrator_barrier_certificate",
@@ -224,6 +257,7 @@ def create_single_integrator_barrier_certificate(
         magnitude_limit,
         None,
         bound_components,
+        solver,
     )
 
 
@@ -234,6 +268,7 @@ def create_single_integrator_barrier_certificate_with_boundary(
     boundary_points: object = DEFAULT_BOUNDARY,
     *,
     bound_components: bool = False,
+    solver: str = "cvxopt",
 ) -> SingleIntegratorBarrierCertificate:
     """As :func:`create_single_integrator_barrier_certificate`, plus the rectangle
     ``boundary_points = [xmin, xmax, ymin, ymax]`` (points stay ``r / 2`` inside it)."""
@@ -244,6 +279,7 @@ def create_single_integrator_barrier_certificate_with_boundary(
         magnitude_limit,
         boundary_points,
         bound_components,
+        solver,
     )
 
 
@@ -254,6 +290,7 @@ def create_single_integrator_barrier_certificate2(
     magnitude_limit: float = 0.2,
     *,
     bound_components: bool = False,
+    solver: str = "cvxopt",
 ) -> SingleIntegratorBarrierCertificate:
     """As :func:`create_single_integrator_barrier_certificate`, with ``unsafe_barrier_gain``
     for the pairs already closer than ``safety_radius`` (they are pushed apart harder)."""
@@ -264,6 +301,7 @@ def create_single_integrator_barrier_certificate2(
         magnitude_limit,
         None,
         bound_components,
+        solver,
         unsafe_barrier_gain=checked_gain("unsafe_barrier_gain", unsafe_barrier_gain),
     )
 
@@ -276,6 +314,7 @@ def create_unicycle_barrier_certificate(
     *,
     apply_magnitude_limit: bool = False,
     bound_components: bool = False,
+    solver: str = "cvxopt",
 ) -> ProjectedUnicycleBarrierCertificate:
     """Certificate ``f(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)`` (rps 1.x).
 
@@ -289,6 +328,8 @@ def create_unicycle_barrier_certificate(
         0.2 m/s whatever ``magnitude_limit`` is, as the reference).
     bound_components : bool, keyword-only
         Opt-in: bound every component of the points' velocities by that limit too.
+    solver : {"cvxopt", "osqp"}, keyword-only
+        As for :func:`create_single_integrator_barrier_certificate`.
     """
     return _projected(
         "create_unicycle_barrier_certificate",
@@ -299,6 +340,7 @@ def create_unicycle_barrier_certificate(
         None,
         apply_magnitude_limit,
         bound_components,
+        solver,
     )
 
 
@@ -311,6 +353,7 @@ def create_unicycle_barrier_certificate_with_boundary(
     *,
     apply_magnitude_limit: bool = False,
     bound_components: bool = False,
+    solver: str = "cvxopt",
 ) -> ProjectedUnicycleBarrierCertificate:
     """As :func:`create_unicycle_barrier_certificate`, plus walls on the projected points."""
     return _projected(
@@ -322,6 +365,7 @@ def create_unicycle_barrier_certificate_with_boundary(
         boundary_points,
         apply_magnitude_limit,
         bound_components,
+        solver,
     )
 
 
@@ -334,6 +378,7 @@ def create_unicycle_barrier_certificate2(
     *,
     apply_magnitude_limit: bool = False,
     bound_components: bool = False,
+    solver: str = "cvxopt",
 ) -> ProjectedUnicycleBarrierCertificate:
     """As :func:`create_unicycle_barrier_certificate` through
     :func:`create_single_integrator_barrier_certificate2` (note the gain 500)."""
@@ -346,6 +391,7 @@ def create_unicycle_barrier_certificate2(
         None,
         apply_magnitude_limit,
         bound_components,
+        solver,
         unsafe_barrier_gain=checked_gain("unsafe_barrier_gain", unsafe_barrier_gain),
     )
 
@@ -390,22 +436,32 @@ def create_unicycle_differential_drive_barrier_certificate_with_boundary(
     barrier_gain: float = 150,
     safety_radius: float = 0.17,
     boundary_points: object = DEFAULT_BOUNDARY,
+    *,
+    solver: str = "cvxopt",
 ) -> WheelSpaceUnicycleBarrierCertificate:
     """As :func:`create_unicycle_differential_drive_barrier_certificate`, plus walls
-    ``boundary_points`` the projected points stay ``safety_radius / 2`` inside."""
-    return WheelSpaceUnicycleBarrierCertificate(
-        barrier_gain=barrier_gain,
-        safety_radius=safety_radius,
-        projection_distance=projection_distance,
-        magnitude_limit=None,
-        boundary_points=boundary_points,
-        wheel_radius=wheel_radius,
-        base_length=base_length,
-        wheel_velocity_limit=wheel_vel_limit,
-        disturbance=disturbance,
-        name="create_unicycle_differential_drive_barrier_certificate_with_boundary",
-        max_num_robots=max_num_robots,
-        max_num_obstacle_points=max_num_obstacle_points,
+    ``boundary_points`` the projected points stay ``safety_radius / 2`` inside.
+
+    ``solver`` (keyword-only): ``"cvxopt"`` (default), the reference's loose cvxopt solve of
+    the complete QP (this one release function solves with cvxopt, the one without boundary
+    with quadprog); ``"osqp"``, opt-in, the verified optimum.
+    """
+    return _solved_as(
+        WheelSpaceUnicycleBarrierCertificate(
+            barrier_gain=barrier_gain,
+            safety_radius=safety_radius,
+            projection_distance=projection_distance,
+            magnitude_limit=None,
+            boundary_points=boundary_points,
+            wheel_radius=wheel_radius,
+            base_length=base_length,
+            wheel_velocity_limit=wheel_vel_limit,
+            disturbance=disturbance,
+            name="create_unicycle_differential_drive_barrier_certificate_with_boundary",
+            max_num_robots=max_num_robots,
+            max_num_obstacle_points=max_num_obstacle_points,
+        ),
+        solver,
     )
 
 

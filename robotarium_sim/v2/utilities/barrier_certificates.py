@@ -45,17 +45,23 @@ When the QP fails every certificate returns zero velocities and warns
 ``"<name>: QP failed. Commanding zero velocities."``, as the reference does; in addition the
 failure is counted on the certificate (``failures``) and in the testbed's report.
 
-Deliberate differences: the QP is sparse and pruned (pairs and walls that cannot bind are left
-out; the answer is unchanged) and solved with OSQP to a verified residual of 1e-6 and a duality
-gap of 1e-6 instead of cvxopt with the reference's 1e-2 tolerances and 50 iterations, so it
-fails only when the QP is infeasible, not when cvxopt stops early; no global solver option is
-changed (the reference loosens cvxopt's for everyone at import); the warning's category is
+How they solve: as the reference, by default. cvxopt stopped at V2's ``reltol = feastol =
+1e-2`` and 50 iterations on the complete QP; a status other than 'optimal' fails (braking, as
+above) (:mod:`robotarium_sim.barriers.reference_solve`; options passed per call, never set
+globally as the reference does at import). The stop lies inside the safe set, short of the
+constraints: robots brake earlier and keep farther apart than at the optimum, which decides
+collision verdicts (the formation_control example). Opt-in, keyword-only ``solver="osqp"``:
+the QP sparse and pruned (pairs and walls that cannot bind are left out; the answer is
+unchanged), solved with OSQP to a verified residual of 1e-6 and a duality gap of 1e-6, so it
+fails only when the QP is infeasible, and each certificate starts from its previous answer
+(deterministically; ``reset()`` forgets it). ``_solve_qp`` takes the same keyword.
+
+Deliberate differences: the warning's category is
 :class:`~robotarium_sim.barriers.failures.BarrierFailureWarning` (a ``UserWarning``, as the
 reference's, and a ``RuntimeWarning``); arguments are validated (``ValueError`` naming the
 argument, ``TypeError`` for an ``obstacles`` argument where none is taken); a nominal input
 returned unchanged is a float copy; ``_solve_qp`` raises ``ValueError`` on misshaped arguments
-(the reference returns ``None``). Each certificate starts its solve from its previous answer
-(deterministically; ``reset()`` forgets it).
+(the reference returns ``None``).
 """
 
 from __future__ import annotations
@@ -71,6 +77,7 @@ from robotarium_sim.barriers.certificate import (
 )
 from robotarium_sim.barriers.min_change import solve_min_change_qp
 from robotarium_sim.barriers.qp import v2_octagon
+from robotarium_sim.barriers.reference_solve import checked_qp_solver
 from robotarium_sim.constants import ARENA
 
 __all__ = [
@@ -98,9 +105,10 @@ def _v2_si(
     magnitude_limit: float,
     boundary_points: object | None,
     state_rows: tuple[int, ...],
+    solver: str,
 ) -> SingleIntegratorBarrierCertificate:
     magnitude_limit = checked_gain("magnitude_limit", magnitude_limit)
-    return SingleIntegratorBarrierCertificate(
+    certificate = SingleIntegratorBarrierCertificate(
         barrier_gain=barrier_gain,
         safety_radius=safety_radius,
         magnitude_limit=magnitude_limit,
@@ -112,13 +120,23 @@ def _v2_si(
         state_rows=state_rows,
         unchanged_below=2,
     )
+    certificate.solver = checked_qp_solver(solver)  # V2 takes only an 'optimal' answer
+    return certificate
 
 
 def create_si_barrier_certificate(
-    safety_radius: float = 0.15, barrier_gain: float = 100.0, magnitude_limit: float = 0.2
+    safety_radius: float = 0.15,
+    barrier_gain: float = 100.0,
+    magnitude_limit: float = 0.2,
+    *,
+    solver: str = "cvxopt",
 ) -> SingleIntegratorBarrierCertificate:
     """Certificate ``f(dxi (2, N), x (2 or 3, N)) -> dxi_safe (2, N)`` keeping points
-    ``safety_radius`` apart, each velocity inside V2's speed octagon (module docstring)."""
+    ``safety_radius`` apart, each velocity inside V2's speed octagon (module docstring).
+
+    ``solver`` (keyword-only): ``"cvxopt"`` (default), the reference's solve; opt-in
+    ``"osqp"``, the verified optimum (module docstring).
+    """
     return _v2_si(
         "create_si_barrier_certificate",
         safety_radius,
@@ -126,6 +144,7 @@ def create_si_barrier_certificate(
         magnitude_limit,
         None,
         (2, 3),
+        solver,
     )
 
 
@@ -134,6 +153,8 @@ def create_si_barrier_certificate_with_boundary(
     barrier_gain: float = 100.0,
     magnitude_limit: float = 0.2,
     boundary_points: object | None = None,
+    *,
+    solver: str = "cvxopt",
 ) -> SingleIntegratorBarrierCertificate:
     """As :func:`create_si_barrier_certificate`, plus walls ``boundary_points = [xmin, xmax,
     ymin, ymax]`` (``None``: ``[-1.7, 1.7, -1.1, 1.1]``) the points stay ``r / 2`` inside."""
@@ -144,6 +165,7 @@ def create_si_barrier_certificate_with_boundary(
         magnitude_limit,
         V2_SI_BOUNDARY if boundary_points is None else boundary_points,
         (2, 3),
+        solver,
     )
 
 
@@ -152,6 +174,8 @@ def create_uni_barrier_certificate(
     safety_radius: float = 0.15,
     projection_distance: float = 0.05,
     velocity_magnitude_limit: float = 0.2,
+    *,
+    solver: str = "cvxopt",
 ) -> ProjectedUnicycleBarrierCertificate:
     """Certificate ``f(dxu (2, N), poses (3, N)) -> dxu_safe (2, N)``.
 
@@ -167,6 +191,7 @@ def create_uni_barrier_certificate(
         velocity_magnitude_limit,
         None,
         (2,),
+        solver,
     )
     return ProjectedUnicycleBarrierCertificate(
         inner,
@@ -184,6 +209,7 @@ def create_uni_barrier_certificate_with_boundary(
     boundary_points: object | None = None,
     *,
     static_obstacles: bool = False,
+    solver: str = "cvxopt",
 ) -> ProjectedUnicycleBarrierCertificate:
     """Certificate ``f(dxu (2, N), poses (3, N), obstacles=None) -> dxu_safe (2, N)``.
 
@@ -206,6 +232,7 @@ def create_uni_barrier_certificate_with_boundary(
         velocity_magnitude_limit,
         V2_UNI_BOUNDARY if boundary_points is None else boundary_points,
         (2,),
+        solver,
     )
     return ProjectedUnicycleBarrierCertificate(
         inner,
