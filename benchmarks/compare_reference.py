@@ -52,6 +52,8 @@ from typing import Any
 
 import numpy as np
 
+from robotarium_sim.backends import BACKENDS
+
 REPO = Path(__file__).resolve().parents[1]
 #: Releases by the commit their tree was unpacked from (``/tmp/ref/<commit>``).
 KNOWN_COMMITS = {"5f4b290": "classic", "8f00bdc": "v1.0.0", "b23069e": "V2.0.0"}
@@ -643,7 +645,10 @@ def run_ours(spec_path: Path) -> int:
             spec["argv"],
             on_start=recorder.install,
             backend=spec["backend"],
-            seed=spec["seed"],
+            # No seed of ours: every draw then comes from np.random's global state, seeded
+            # above as the reference's is, in the reference's order (V2's initialization
+            # waypoints among them).
+            seed=None,
             sim_in_real_time=False,
         )
         ended = True
@@ -789,7 +794,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend",
         nargs="+",
         default=["pybullet"],
-        choices=["pybullet", "kinematic"],
+        choices=list(BACKENDS),
         help="our backends to run (default: pybullet)",
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of random and np.random")

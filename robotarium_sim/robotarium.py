@@ -40,8 +40,9 @@ class Robotarium:
     initial_conditions : numpy.ndarray, shape (3, N), optional
         Poses ``[x; y; theta]``; empty draws them with
         :func:`~robotarium_sim.utilities.misc.generate_initial_conditions`.
-    backend : {"pybullet", "kinematic"}
-        Physics: PyBullet (headless DIRECT mode) or exact unicycle integration.
+    backend : {"pybullet", "kinematic", "euler"}
+        Physics: PyBullet (headless DIRECT mode), exact unicycle integration, or the
+        reference simulators' own forward-Euler unicycle step.
     seed : int or numpy.random.Generator, optional
         Seeds the generated initial conditions and, through a Generator of their own, all
         sensor noise.

@@ -43,7 +43,7 @@ def two_robots(distance: float) -> np.ndarray:
 
 
 def test_backend_names() -> None:
-    assert BACKENDS == ("pybullet", "kinematic")
+    assert BACKENDS == ("pybullet", "kinematic", "euler")
 
 
 @pytest.mark.parametrize(
@@ -61,7 +61,7 @@ def test_create_backend_builds_each_name(name: str, cls: type) -> None:
 
 
 def test_create_backend_rejects_unknown_name() -> None:
-    with pytest.raises(ValueError, match=r"'bullet'.*pybullet, kinematic"):
+    with pytest.raises(ValueError, match=r"'bullet'.*pybullet, kinematic, euler"):
         create_backend("bullet", two_robots(0.5))
 
 
@@ -154,6 +154,27 @@ def test_kinematic_arc_matches_closed_form() -> None:
     # Every intermediate pose lies on the circle of radius v / w about (0, v / w).
     distances = np.hypot(history[:, 0, 0], history[:, 1, 0] - radius)
     np.testing.assert_allclose(distances, radius, atol=1e-12)
+
+
+def test_euler_backend_steps_as_rps_does() -> None:
+    # rps: x += v T cos(theta), y += v T sin(theta), then theta += w T, wrapped by arctan2.
+    v, w, steps = 0.12, 1.3, 57
+    backend = create_backend("euler", np.array([[0.1], [0.2], [3.1]]))
+    assert isinstance(backend, KinematicBackend) and backend.integration == "euler"
+    history = drive(backend, constant(v, w), steps)
+    x, y, theta = 0.1, 0.2, 3.1
+    for _ in range(steps):
+        x, y = x + v * TIME_STEP * math.cos(theta), y + v * TIME_STEP * math.sin(theta)
+        theta = math.atan2(math.sin(theta + w * TIME_STEP), math.cos(theta + w * TIME_STEP))
+    np.testing.assert_allclose(history[-1, :, 0], [x, y, theta], atol=1e-12)
+    # One step off the exact arc by about v T^2 w / 2 sideways.
+    arc = drive(KinematicBackend(np.zeros((3, 1))), constant(v, w), 1)[-1, :2, 0]
+    euler = drive(create_backend("euler", np.zeros((3, 1))), constant(v, w), 1)[-1, :2, 0]
+    assert np.linalg.norm(arc - euler) == pytest.approx(v * TIME_STEP**2 * w / 2, rel=1e-3)
+    with pytest.raises(
+        ValueError, match=r"integration must be one of \('arc', 'euler'\); got 'rk4'"
+    ):
+        KinematicBackend(np.zeros((3, 1)), integration="rk4")
 
 
 def test_kinematic_tiny_turn_rate_is_the_straight_line_limit() -> None:

@@ -1,7 +1,9 @@
 """Physics backends: :func:`create_backend` builds one by name.
 
 ``"pybullet"`` is the rigid-body model of the testbed, ``"kinematic"`` its exact-unicycle
-twin. PyBullet is imported only when its backend is asked for.
+twin, ``"euler"`` the reference simulators' own model (the kinematic backend stepped as rps
+steps: forward Euler), for comparing a script with the reference step by step. PyBullet is
+imported only when its backend is asked for.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from robotarium_sim.backends.base import Backend
 from robotarium_sim.backends.kinematic import KinematicBackend
 
 #: Names accepted by :func:`create_backend`.
-BACKENDS: tuple[str, ...] = ("pybullet", "kinematic")
+BACKENDS: tuple[str, ...] = ("pybullet", "kinematic", "euler")
 
 __all__ = ["BACKENDS", "Backend", "KinematicBackend", "create_backend"]
 
@@ -39,6 +41,8 @@ def create_backend(name: str, initial_poses: np.ndarray, **options: Any) -> Back
     """
     if name == "kinematic":
         return KinematicBackend(initial_poses, **options)
+    if name == "euler":
+        return KinematicBackend(initial_poses, integration="euler", **options)
     if name == "pybullet":
         from robotarium_sim.backends.pybullet_backend import PyBulletBackend
 

@@ -81,12 +81,20 @@ def discs_overlapping(positions: np.ndarray, diameter: float = ROBOT_DIAMETER) -
     return np.stack((i, j), axis=1).astype(np.int64)
 
 
+#: Integration rules of :class:`KinematicBackend`.
+INTEGRATIONS = ("arc", "euler")
+
+
 class KinematicBackend:
-    """Robots as ideal unicycles, integrated exactly over each step.
+    """Robots as ideal unicycles, integrated exactly over each step (or as rps integrates them).
 
     With wheel speeds held constant over a step, each robot moves on a circular arc (a
     straight segment when the turn rate is zero); this backend applies that arc with no
-    approximation. Robots pass through each other and through obstacles; :meth:`touching_pairs`
+    approximation. ``integration="euler"`` instead takes the reference simulators' own step
+    (every rps release: the position moves ``v T`` along the heading at the start of the
+    step, then the heading turns by ``w T``), so that a script's trajectory can be compared
+    with the reference's step by step; the two differ by ``v T^2 w / 2`` per step. Robots pass
+    through each other and through obstacles; :meth:`touching_pairs`
     and :meth:`obstacle_contacts` only report it. For the sensors, each robot's body is the
     disc of its robot's ``diameter`` centred ``collider_offset`` ahead of the pose point (as
     the reference simulators see robots), and rays are cast in the plane, exactly.
@@ -101,6 +109,8 @@ class KinematicBackend:
         ``"gritsbot"`` or ``"gternal"``; sets the drive and body geometry.
     wheel_radius, base_length : float, optional
         Drive geometry, metres; the robot's when not given.
+    integration : {"arc", "euler"}
+        ``"arc"`` (default): the exact arc. ``"euler"``: the reference simulators' step.
     """
 
     def __init__(
@@ -111,7 +121,11 @@ class KinematicBackend:
         robot: str | RobotSpec = "gritsbot",
         wheel_radius: float | None = None,
         base_length: float | None = None,
+        integration: str = "arc",
     ) -> None:
+        if integration not in INTEGRATIONS:
+            raise ValueError(f"integration must be one of {INTEGRATIONS}; got {integration!r}")
+        self.integration = integration
         if not (np.isfinite(time_step) and time_step > 0):
             raise ValueError(f"time_step must be a positive number of seconds, got {time_step}")
         self.robot: RobotSpec = robot_spec(robot)
@@ -135,6 +149,12 @@ class KinematicBackend:
         v, w = self._unicycle
         theta = self._poses[2]
         dtheta = w * self.time_step
+        if self.integration == "euler":
+            self._poses[0] += v * self.time_step * np.cos(theta)
+            self._poses[1] += v * self.time_step * np.sin(theta)
+            turned = theta + dtheta
+            self._poses[2] = np.arctan2(np.sin(turned), np.cos(turned))  # rps's wrap, bit for bit
+            return
         # Chord of the arc: length v*T*sinc(dtheta/2) along the mid-step heading; numpy's sinc
         # is sin(pi x)/(pi x), exact and smooth through dtheta = 0 (the straight line).
         chord = v * self.time_step * np.sinc(dtheta / (2.0 * np.pi))
