@@ -242,16 +242,24 @@ def _check_poses(scenario: Scenario, poses: FloatArray, domain: Domain) -> list[
     return problems
 
 
+def _speed_problems(scenario: Scenario, speeds: FloatArray) -> list[str]:
+    """No robot faster than the GRITSbot's 0.2 m/s, on any backend: the ideal model would
+    credit it with a speed the robot does not have, the testbed would cap it."""
+    fast = np.flatnonzero(speeds > MAX_LINEAR_VELOCITY + 1e-12)
+    if not fast.size:
+        return []
+    robots = scenario.robots
+    field = "robots.speeds" if robots.speeds is not None else "robots.top_speed"
+    scale = "" if robots.speed_scale == 1.0 else f" (speed_scale {robots.speed_scale:g})"
+    return [
+        f"{field}: robots {fast.tolist()} would drive at up to {speeds.max():.4g} m/s{scale}, "
+        f"above the robot's {MAX_LINEAR_VELOCITY} m/s"
+    ]
+
+
 def _warnings(scenario: Scenario, speeds: FloatArray, poses: FloatArray) -> list[str]:
     out = []
     if scenario.backend.kind in TESTBED_BACKENDS:
-        fast = np.flatnonzero(speeds > MAX_LINEAR_VELOCITY + 1e-12)
-        if fast.size:
-            out.append(
-                f"robots {fast.tolist()} have v_i up to {speeds.max():.4g} m/s, above the "
-                f"testbed's {MAX_LINEAR_VELOCITY} m/s: the barrier's magnitude_limit and the "
-                "wheel limit cap them on the testbed, while the response times assume v_i"
-            )
         barrier = scenario.barrier
         if barrier.kind == "body_safe":
             out += _body_safe_start_warnings(barrier, poses)
@@ -304,7 +312,7 @@ def build_plan(scenario: Scenario, *, force: bool = False) -> Plan:
     check_resources(scenario, force=force)
     speeds, gains = resolve_speeds(scenario)
     n = speeds.size
-    problems: list[str] = []
+    problems: list[str] = _speed_problems(scenario, speeds)
     if scenario.backend.kind == "ideal" and np.any(TIME_STEP * gains > 1):
         problems.append(
             f"robots.gains: the ideal backend's Euler step needs dt k_i <= 1 (k_i <= "
@@ -323,7 +331,7 @@ def build_plan(scenario: Scenario, *, force: bool = False) -> Plan:
     domain = Domain(*scenario.domain.as_tuple())
     poses = build_initial_poses(scenario, domain)
     problems += _check_poses(scenario, poses, domain)
-    problems += _response_problems(scenario, speeds)
+    problems += _response_problems(scenario)
     if problems:
         raise ScenarioError(problems)
     try:
@@ -484,17 +492,11 @@ def draw_response_events(plan: Plan) -> dict[str, ResponseEvents]:
     return out
 
 
-def _response_problems(scenario: Scenario, speeds: FloatArray) -> list[str]:
+def _response_problems(scenario: Scenario) -> list[str]:
     spec = scenario.response
     if spec is None:
         return []
     problems = []
-    fast = np.flatnonzero(speeds > MAX_LINEAR_VELOCITY + 1e-12)
-    if fast.size:
-        problems.append(
-            f"response: the response runs drive each robot at its v_i on the testbed, at most "
-            f"{MAX_LINEAR_VELOCITY} m/s; robots {fast.tolist()} have up to {speeds.max():.4g} m/s"
-        )
     if response_region(scenario) is None:
         d = spec.wall_margin
         problems.append(

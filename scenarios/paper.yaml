@@ -1,8 +1,7 @@
 # The paper's experiment (Section IV): ten GRITSbots with speed ratios r, the three coverage
 # controllers from the same seeded start on the PyBullet testbed under the single-integrator
 # barrier certificate with the arena boundary, scored on targets drawn from density (23).
-# Speeds as printed: v_i = 0.15 r_i / max r = 0.05, 0.10, 0.15 m/s (see
-# paper_published_speeds.yaml for the scaling that matches the published times).
+# Speeds as printed: v_i = 0.15 r_i / max r = 0.05, 0.10, 0.15 m/s.
 name: paper
 description: >-
   Kim et al., coverage control with different maximum speeds: Lloyd, temporal-cost and

@@ -35,7 +35,6 @@ SMALL_WITH_FIGURES = SMALL[:6] + SMALL[8:]
 #: Per scenario: the backend for its small variant and any further overrides.
 VARIANTS = {
     "paper": ["--set", "backend.kind=kinematic"],
-    "paper_published_speeds": [],  # ideal already
     "two_robots": ["--set", "backend.kind=kinematic"],
     "uniform": ["--set", "backend.kind=kinematic"],
     "fifty_robots": ["--set", "backend.kind=kinematic", "--set", "robots.count=12"],

@@ -121,10 +121,9 @@ def test_bad_values_name_the_field(response: dict, expected: str) -> None:
 
 
 def test_plan_checks_of_the_response_section() -> None:
-    # Faster than the GRITSbot: the response runs cannot drive them at v_i.
+    # Faster than the GRITSbot: refused for every run (tests/test_scenarios.py).
     (fast,) = problems_of({"robots": {"speed_scale": 1.52}, "response": {}})
-    assert fast.startswith("response: the response runs drive each robot at its v_i")
-    assert "up to 0.228 m/s" in fast
+    assert fast.startswith("robots.top_speed: robots [1, 6, 9] would drive at up to 0.228 m/s")
     (margin,) = problems_of({"response": {"wall_margin": 1.0}})
     assert margin.startswith("response.wall_margin: 1 m from the walls")
     (radius,) = problems_of({"barrier": {"safety_radius": 0.05}, "response": {}})

@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.distance import pdist
 
 from coverage_policies.densities import GaussianMixture, Uniform
-from coverage_policies.policies import PAPER_DENSITY, PUBLISHED_SPEED_SCALE
+from coverage_policies.policies import PAPER_DENSITY
 from robotarium_experiments.plan import build_plan, resolve_speeds
 from robotarium_experiments.scenario import (
     Scenario,
@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted(
     p for p in (REPO / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_")
 )
-BUNDLED = {"paper", "paper_published_speeds", "two_robots", "uniform", "fifty_robots"}
+BUNDLED = {"paper", "two_robots", "uniform", "fifty_robots"}
 
 
 def problems_of(data: object) -> list[str]:
@@ -86,14 +86,19 @@ def test_paper_yaml_is_the_papers_experiment() -> None:
     np.testing.assert_allclose(plan.settings.power_weight_vector(), 0.4 * r / 3, rtol=1e-12)
 
 
-def test_published_speeds_variant_scales_speeds_only_and_runs_ideal() -> None:
-    paper = build_plan(load_scenario(REPO / "scenarios" / "paper.yaml"))
-    pub = build_plan(load_scenario(REPO / "scenarios" / "paper_published_speeds.yaml"))
-    np.testing.assert_allclose(pub.speeds, PUBLISHED_SPEED_SCALE * paper.speeds, rtol=1e-15)
-    np.testing.assert_array_equal(pub.gains, paper.gains)
-    assert pub.speeds.max() == pytest.approx(0.228)
-    assert pub.scenario.backend.kind == "ideal" and pub.paper_setting
-    np.testing.assert_array_equal(pub.initial_poses, paper.initial_poses)
+@pytest.mark.parametrize("backend", ["ideal", "kinematic", "pybullet"])
+def test_no_backend_takes_speeds_over_the_robots(backend: str) -> None:
+    # The fitted factor 1.52 of the published times: 0.228 m/s, over the GRITSbot's 0.2.
+    data = {"backend": {"kind": backend}, "robots": {"speed_scale": 1.52}}
+    with pytest.raises(ScenarioError) as info:
+        build_plan(validate_data(data))
+    assert info.value.problems == [
+        "robots.top_speed: robots [1, 6, 9] would drive at up to 0.228 m/s (speed_scale 1.52), "
+        "above the robot's 0.2 m/s"
+    ]
+    with pytest.raises(ScenarioError, match=r"robots\.speeds: robots \[1\] would drive at up"):
+        build_plan(validate_data({"backend": {"kind": backend}, "robots": {"speeds": [0.1, 0.21]}}))
+    build_plan(validate_data({"backend": {"kind": backend}, "robots": {"speeds": [0.1, 0.2]}}))
 
 
 def test_other_bundled_scenarios() -> None:
