@@ -57,6 +57,22 @@ def test_summary_of_a_setting(tmp_path: Path) -> None:
     assert row["temporal_fastest"] == 1.0
 
 
+def test_a_two_controller_sweep_gives_the_ratio_it_has(tmp_path: Path) -> None:
+    # A power-weight sweep runs temporal and power only.
+    times = [{"temporal": 1.5, "power": 1.5 * r} for r in (1.02, 1.04, 1.06)]
+    row = summarize_setting(load_setting(fake_sweep(tmp_path, "wmax", times)))
+    assert row["n"] == 3
+    assert row["power_ratio"]["mean"] == pytest.approx(1.04)
+    assert row["power_ratio"]["published_rank"] == pytest.approx(1 / 3)  # 1.02 < 1.027
+    assert "lloyd_ratio" not in row
+    assert row["paper_order"] is None and row["temporal_fastest"] is None
+    out = tmp_path / "report"
+    assert main(["evidence", str(tmp_path / "wmax"), "--out", str(out)]) == 0
+    md = (out / "evidence.md").read_text()
+    assert "| wmax | 3 | 1.040 |" in md and "| wmax | 0 | — |" in md
+    assert "wmax,power_ratio,3," in (out / "evidence.csv").read_text()
+
+
 def test_paper_order() -> None:
     assert paper_order_holds({"temporal": 1.5, "power": 1.55, "lloyd": 1.8})
     assert not paper_order_holds({"temporal": 1.5, "power": 1.85, "lloyd": 1.8})

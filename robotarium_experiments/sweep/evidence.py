@@ -30,6 +30,13 @@ QUANTITIES = {
     "lloyd_ratio": ("Lloyd / temporal", lambda t: t["lloyd"] / t["temporal"]),
     "power_ratio": ("power / temporal", lambda t: t["power"] / t["temporal"]),
 }
+#: The controllers each quantity needs in a run (a power-weight sweep may run two of three).
+NEEDS = {
+    "temporal": {"temporal"},
+    "lloyd_ratio": {"lloyd", "temporal"},
+    "power_ratio": {"power", "temporal"},
+}
+ALL_THREE = {"lloyd", "temporal", "power"}
 PUBLISHED = {
     "temporal": PUBLISHED_TIMES["temporal"],
     "lloyd_ratio": PUBLISHED_TIMES["lloyd"] / PUBLISHED_TIMES["temporal"],
@@ -94,21 +101,33 @@ def paper_order_holds(times: Mapping[str, float]) -> bool:
     return times["temporal"] < times["power"] < times["lloyd"]
 
 
-def summarize_setting(setting: Setting) -> dict[str, Any]:
-    """One row of evidence: per quantity `describe`, and the paper's order's frequency.
+def values_of(setting: Setting, key: str) -> list[float]:
+    """Quantity ``key`` of every run of ``setting`` that ran the controllers it needs."""
+    _, value = QUANTITIES[key]
+    return [value(t) for t in setting.times if NEEDS[key] <= set(t)]
 
-    Only runs with all three controllers count (a setting without them has ``n`` 0).
+
+def summarize_setting(setting: Setting) -> dict[str, Any]:
+    """One row of evidence: per quantity `describe` over the runs that have it, and the
+    paper's order's frequency over the runs with all three controllers.
+
+    ``n`` counts the runs with the temporal controller; a quantity no run has is left out,
+    and the order frequencies are ``None`` without a run of all three.
     """
-    complete = [t for t in setting.times if {"lloyd", "temporal", "power"} <= set(t)]
     row: dict[str, Any] = {"setting": setting.name, "description": setting.description}
-    row["n"] = len(complete)
-    if not complete:
-        return row
-    for key, (_, value) in QUANTITIES.items():
-        row[key] = describe([value(t) for t in complete], PUBLISHED[key])
-    row["paper_order"] = float(np.mean([paper_order_holds(t) for t in complete]))
-    row["temporal_fastest"] = float(
-        np.mean([t["temporal"] < min(t["lloyd"], t["power"]) for t in complete])
+    row["n"] = len(values_of(setting, "temporal"))
+    for key in QUANTITIES:
+        values = values_of(setting, key)
+        if values:
+            row[key] = describe(values, PUBLISHED[key])
+    complete = [t for t in setting.times if ALL_THREE <= set(t)]
+    row["paper_order"] = (
+        float(np.mean([paper_order_holds(t) for t in complete])) if complete else None
+    )
+    row["temporal_fastest"] = (
+        float(np.mean([t["temporal"] < min(t["lloyd"], t["power"]) for t in complete]))
+        if complete
+        else None
     )
     return row
 
@@ -152,7 +171,7 @@ def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         "|---|---|---|---|",
     ]
     for row in rows:
-        if row["n"]:
+        if row["paper_order"] is not None:
             out.append(
                 f"| {row['setting']} | {row['n']} | {100 * row['paper_order']:.0f}% | "
                 f"{100 * row['temporal_fastest']:.0f}% |"
@@ -172,7 +191,8 @@ def render_csv(rows: Sequence[Mapping[str, Any]]) -> str:
             if d is None:
                 continue
             values = ["" if d[f] is None else f"{d[f]:.6g}" for f in fields]
-            lines.append(f"{row['setting']},{key}," + ",".join(values) + f",{row['paper_order']}")
+            order = "" if row["paper_order"] is None else f"{row['paper_order']:.6g}"
+            lines.append(f"{row['setting']},{key}," + ",".join(values) + f",{order}")
     return "\n".join(lines) + "\n"
 
 
@@ -186,11 +206,8 @@ def plot_evidence(path: str | Path, settings: Sequence[Setting]) -> None:
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(QUANTITIES), sharey=True)
     rng = np.random.default_rng(0)  # jitter of the points only
-    for ax, (key, (label, value)) in zip(axes, QUANTITIES.items(), strict=True):
-        data = [
-            [value(t) for t in s.times if {"lloyd", "temporal", "power"} <= set(t)]
-            for s in settings
-        ]
+    for ax, (key, (label, _)) in zip(axes, QUANTITIES.items(), strict=True):
+        data = [values_of(s, key) for s in settings]
         y = np.arange(len(settings))
         shown = [i for i, v in enumerate(data) if v]
         if shown:
