@@ -39,6 +39,11 @@ _ACTUATOR_WORDS = {
 def emulator_lines(report: SafetyReport) -> list[str]:
     """Our counts beyond every release's checks, one line each, only those that occurred."""
     findings = [
+        (
+            report.starting_violations,
+            "starting violation(s): robots placed overlapping, at the same point or outside "
+            "the arena",
+        ),
         (report.body_contacts, "robot-pair contact(s) between bodies in the physics engine"),
         (report.barrier_failures, "barrier certificate failure(s); robots braked"),
     ]

@@ -9,18 +9,21 @@ the commands to wheel speeds, clip them to the actuator limit, let the backend a
 from __future__ import annotations
 
 import copy
+import inspect
 import time
+import warnings
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from robotarium_sim import constants, events, report_text
+from robotarium_sim import constants, events, report_text, validation
 from robotarium_sim.backends import create_backend
 from robotarium_sim.backends.base import Backend
 from robotarium_sim.drive import clip_wheel_speeds, unicycle_to_wheels, wheels_to_unicycle
 from robotarium_sim.robots import RobotSpec, robot_spec
-from robotarium_sim.safety import SafetyMonitor, SafetyReport
+from robotarium_sim.safety import SafetyMonitor, SafetyReport, StartingPosesWarning
 from robotarium_sim.sensors import models as sensor_models
 from robotarium_sim.sensors.models import SensorModel
 from robotarium_sim.sensors.suite import SensorSuite, noise_generator, v1_attributes
@@ -106,6 +109,15 @@ class Robotarium:
         self.show_figure = bool(show_figure)
         self.sim_in_real_time = bool(sim_in_real_time)
         self.initial_conditions = poses.copy()
+        # Checked before the backend exists, so a warning turned into an error leaks nothing.
+        self._monitor = SafetyMonitor(self.number_of_robots)
+        starts = self._monitor.record_start(self._starting_poses(), release)
+        if starts.count:
+            warnings.warn(
+                f"{type(self).__name__}: {starts.message()}",
+                StartingPosesWarning,
+                stacklevel=_caller_stacklevel(),
+            )
 
         # The reference simulator's attributes, which scripts read.
         self.boundaries = list(constants.ARENA_BOUNDARIES_XYWH)
@@ -127,6 +139,7 @@ class Robotarium:
             raise ValueError(f"gui=True needs backend='pybullet', got backend={backend!r}")
         self.backend_name = backend
         self._backend: Backend = create_backend(backend, poses, robot=self.robot, **options)
+        self._closed = False
         self.poses = self._backend.poses()
         self._sensors = SensorSuite(
             self._backend,
@@ -143,7 +156,6 @@ class Robotarium:
         self.velocities = np.zeros((2, self.number_of_robots))
         #: LED colours ``(3, N)`` rows ``[r; g; b]``, as v1.0.0 keeps them (state only).
         self.leds = np.zeros((3, self.number_of_robots))
-        self._monitor = SafetyMonitor(self.number_of_robots)
         events.set_listener(self._monitor.record_barrier_failure)
 
         # The testbed alternates get_poses() and step(); scripts that break the rhythm
@@ -183,18 +195,29 @@ class Robotarium:
 
         Speeds beyond ``max_linear_velocity`` or ``max_angular_velocity`` are cut to the limit,
         as the testbed does; the wheel-speed check in :meth:`step` still sees the result.
+        Column ``k`` goes to robot ``ids[k]``.
+
+        Raises
+        ------
+        TypeError
+            If an id is not an integer (a bool, a float, ...) or ``velocities`` holds
+            anything but real numbers (see :func:`robotarium_sim.validation.robot_ids`).
+        ValueError
+            If ids repeat or are out of range, or ``velocities`` is not ``(2, len(ids))`` or
+            holds NaN or inf.
+        RuntimeError
+            After :meth:`close`.
         """
+        self._require_open("set_velocities")
         index = self._robot_ids(ids)
-        commands = np.asarray(velocities, dtype=float)
+        commands = validation.real_array("velocities", velocities)
         if commands.ndim == 1 and index.size == 1:
-            commands = commands.reshape(2, 1)
+            commands = commands.reshape(2, 1) if commands.size == 2 else commands
         if commands.shape != (2, index.size):
             raise ValueError(
-                f"velocities must have shape (2, {index.size}) for {index.size} ids, "
+                f"velocities must have shape (2, {index.size}) for {index.size} ids; "
                 f"got {commands.shape}"
             )
-        if not np.all(np.isfinite(commands)):
-            raise ValueError("velocities contain NaN or inf")
         v = np.clip(commands[0], -self.max_linear_velocity, self.max_linear_velocity)
         w = np.clip(commands[1], -self.max_angular_velocity, self.max_angular_velocity)
         self.velocities[:, index] = np.vstack((v, w))
@@ -205,8 +228,10 @@ class Robotarium:
         Raises
         ------
         RuntimeError
-            If :meth:`get_poses` was not called since the last step, as on the testbed.
+            If :meth:`get_poses` was not called since the last step, as on the testbed, or
+            after :meth:`close`.
         """
+        self._require_open("step")
         if not self._poses_read:
             raise RuntimeError(self._STEP_WITHOUT_POSES)
         self._poses_read = False
@@ -235,14 +260,15 @@ class Robotarium:
 
         Raises
         ------
-        ValueError
-            If ``leds`` is not ``(3, len(ids))`` or an id is out of range.
+        TypeError, ValueError
+            As :meth:`set_velocities` for ``ids``; ValueError if ``leds`` is not
+            ``(3, len(ids))`` of finite numbers.
         """
         index = self._robot_ids(ids)
-        colours = np.asarray(leds, dtype=float)
+        colours = validation.real_array("leds", leds)
         if colours.shape != (3, index.size):
             raise ValueError(
-                f"leds must have shape (3, {index.size}) for {index.size} ids, got {colours.shape}"
+                f"leds must have shape (3, {index.size}) for {index.size} ids; got {colours.shape}"
             )
         self.leds[:, index] = colours
 
@@ -327,7 +353,9 @@ class Robotarium:
         return self._backend
 
     def close(self) -> None:
-        """Release the physics server and the figure. Safe to call twice."""
+        """Release the physics server and the figure. Safe to call twice; :meth:`step` and
+        :meth:`set_velocities` refuse to run afterwards (the reports and getters still work)."""
+        self._closed = True
         self._backend.close()
         if self._view is not None:
             self._view.close()
@@ -359,14 +387,22 @@ class Robotarium:
         return wheel_speeds, exceeded
 
     def _robot_ids(self, ids: Sequence[int] | np.ndarray) -> np.ndarray:
-        """``ids`` as int64 ``(K,)``, each in ``[0, N)``; ValueError naming ``ids`` if not."""
-        index = np.asarray(ids, dtype=np.int64).reshape(-1)
-        if index.size and (index.min() < 0 or index.max() >= self.number_of_robots):
-            raise ValueError(
-                f"ids must lie in [0, {self.number_of_robots - 1}], "
-                f"got {index.min()}..{index.max()}"
+        """``ids`` as int64 ``(K,)``: unique integers in ``[0, N)``, by
+        :func:`robotarium_sim.validation.robot_ids` (TypeError or ValueError naming ``ids``)."""
+        return validation.robot_ids(ids, self.number_of_robots)
+
+    def _starting_poses(self) -> np.ndarray:
+        """The poses the checked run starts from, ``(3, N)``: here the initial conditions
+        (V2's ``Robotarium`` first drives elsewhere and names its own)."""
+        return self.initial_conditions
+
+    def _require_open(self, call: str) -> None:
+        """RuntimeError naming the backend if :meth:`close` was called."""
+        if self._closed:
+            raise RuntimeError(
+                f"{call}() after close(): this {type(self).__name__} and its "
+                f"{self.backend_name} backend are closed"
             )
-        return index
 
     def _pace(self) -> None:
         remaining = self.time_step - (time.perf_counter() - self._last_step_wall_time)
@@ -375,25 +411,34 @@ class Robotarium:
         self._last_step_wall_time = time.perf_counter()
 
 
+def _caller_stacklevel() -> int:
+    """The ``stacklevel`` that points a warning at the first caller outside this package."""
+    package = str(Path(__file__).resolve().parent)
+    frame = inspect.currentframe()
+    frame = frame.f_back if frame is not None else None  # the function that warns
+    level = 1
+    while frame is not None and str(Path(frame.f_code.co_filename).resolve()).startswith(package):
+        frame = frame.f_back
+        level += 1
+    return level
+
+
 def _initial_poses(
     number_of_robots: int,
     initial_conditions: np.ndarray,
     seed: int | np.random.Generator | None,
 ) -> np.ndarray:
     """Validated float64 initial poses ``(3, N)``."""
-    if isinstance(number_of_robots, bool) or not isinstance(number_of_robots, (int, np.integer)):
-        raise TypeError(
-            f"number_of_robots must be an integer, got {type(number_of_robots).__name__}"
-        )
-    given = np.asarray(initial_conditions, dtype=float)
+    number_of_robots = validation.integer("number_of_robots", number_of_robots)
+    given = validation.real_array("initial_conditions", initial_conditions, finite=False)
     if given.size == 0:
         if number_of_robots <= 0:
-            raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
+            raise ValueError(f"number_of_robots must be positive; got {number_of_robots}")
         return _default_placement(int(number_of_robots), seed)
     if number_of_robots == -1:
         number_of_robots = given.shape[-1] if given.ndim == 2 else 0
     if number_of_robots <= 0:
-        raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
+        raise ValueError(f"number_of_robots must be positive; got {number_of_robots}")
     if given.shape != (3, number_of_robots):
         raise ValueError(
             f"initial_conditions must have shape (3, {number_of_robots}) for "

@@ -5,7 +5,9 @@ violation; two robots whose points ``COLLISION_CHECK_OFFSET`` ahead of their cen
 closer than ``COLLISION_DIAMETER`` collide; a commanded wheel speed over the limit is an
 actuator violation (the command is then clipped). We add two physics-level counts the
 reference cannot have: bodies touching in the physics engine, and barrier certificates that
-had to brake.
+had to brake, and starting violations: robots placed overlapping (by the release's collision
+rule), at the same point, or outside the arena, found when the simulator is made
+(:func:`starting_violations`; :class:`StartingPosesWarning` names them).
 
 The releases count the same events differently (classic 5f4b290: (robot, step) and
 (pair, step) totals, its collision check the centres closer than ``ROBOT_DIAMETER``; v1.0.0:
@@ -62,6 +64,9 @@ class SafetyReport:
     robot_violation_seconds : list of float, length N
         Time each robot spent in violation, s: steps in which it was outside the arena, in a
         colliding pair or in a touching pair, times the time step.
+    starting_violations : int
+        Pairs of robots that start overlapping by the release's collision rule (coinciding
+        ones among them) plus robots that start outside the arena (:func:`starting_violations`).
     """
 
     steps: int = 0
@@ -77,6 +82,7 @@ class SafetyReport:
     worst_robot_collision_events: int = 0
     diameter_collisions: int = 0
     robot_violation_seconds: list[float] = field(default_factory=list)
+    starting_violations: int = 0
 
     @property
     def ok(self) -> bool:
@@ -87,6 +93,7 @@ class SafetyReport:
             or self.actuator_violations
             or self.body_contacts
             or self.barrier_failures
+            or self.starting_violations
         )
 
     def to_dict(self) -> dict[str, object]:
@@ -191,6 +198,13 @@ class SafetyMonitor:
             self._violation_steps += violating
             report.robot_violation_seconds = (self._violation_steps * self._time_step).tolist()
 
+    def record_start(self, poses: np.ndarray, release: str = "v1") -> StartingViolations:
+        """Check where the robots start, ``(3, N)``, by ``release``'s collision rule; count
+        what is wrong in ``report.starting_violations`` and return it."""
+        found = starting_violations(poses, release, self._arena)
+        self.report.starting_violations += found.count
+        return found
+
     def record_barrier_failure(self, message: str) -> None:
         """Count a certificate that braked; keep its first few messages."""
         if self.paused:
@@ -216,3 +230,100 @@ def colliding_pairs(poses: np.ndarray) -> np.ndarray:
     points = (poses[:2] + COLLISION_CHECK_OFFSET * heading).T
     # The reference counts "closer or equal"; keep that edge.
     return cKDTree(points).query_pairs(COLLISION_DIAMETER, output_type="ndarray")
+
+
+class StartingPosesWarning(RuntimeWarning):
+    """Robots start where the testbed would not place them: two overlapping by the release's
+    collision rule (or at the same point), or one outside the arena.
+
+    Raised once when a simulator is made, naming the robots; the safety report counts them
+    as ``starting_violations``.
+    """
+
+
+#: Centres closer than this (m) are at the same point.
+COINCIDENT_DISTANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class StartingViolations:
+    """What is wrong with the poses robots start from.
+
+    Attributes
+    ----------
+    coinciding : numpy.ndarray of int, shape (K, 2)
+        Pairs ``i < j`` whose centres are at the same point.
+    overlapping : numpy.ndarray of int, shape (L, 2)
+        The other pairs in collision by the release's rule.
+    outside : numpy.ndarray of int, shape (M,)
+        Robots whose centre is outside the arena.
+    rule : str
+        The collision rule, in words.
+    """
+
+    coinciding: np.ndarray
+    overlapping: np.ndarray
+    outside: np.ndarray
+    rule: str
+
+    @property
+    def count(self) -> int:
+        """Violating pairs plus robots outside."""
+        return len(self.coinciding) + len(self.overlapping) + len(self.outside)
+
+    def message(self) -> str:
+        """One line naming the robots (the first few of each kind)."""
+        parts = []
+        if len(self.coinciding):
+            parts.append(f"robots {_pairs(self.coinciding)} start at the same point")
+        if len(self.overlapping):
+            parts.append(f"robots {_pairs(self.overlapping)} start overlapping ({self.rule})")
+        if len(self.outside) == 1:
+            parts.append(f"robot {int(self.outside[0])} starts outside the arena")
+        elif len(self.outside):
+            shown = ", ".join(str(i) for i in self.outside[:5].tolist())
+            more = f" and {len(self.outside) - 5} more" if len(self.outside) > 5 else ""
+            parts.append(f"robots {shown}{more} start outside the arena")
+        return f"{'; '.join(parts)}; the safety report counts {self.count} starting violation(s)"
+
+
+def starting_violations(
+    poses: np.ndarray,
+    release: str = "v1",
+    arena: tuple[float, float, float, float] = ARENA,
+) -> StartingViolations:
+    """Pairs that start coinciding or overlapping and robots that start outside the arena.
+
+    Parameters
+    ----------
+    poses : numpy.ndarray, shape (3, N)
+    release : {"classic", "v1", "v2"}
+        Whose collision rule: the classic simulator's (centres at most ``ROBOT_DIAMETER``
+        apart) or the later releases' (:func:`colliding_pairs`).
+    arena : tuple of float
+        ``(xmin, xmax, ymin, ymax)``.
+    """
+    if release == "classic":
+        pairs = cKDTree(poses[:2].T).query_pairs(ROBOT_DIAMETER, output_type="ndarray")
+        rule = f"centres within {ROBOT_DIAMETER} m"
+    else:
+        pairs = colliding_pairs(poses)
+        rule = f"points {COLLISION_CHECK_OFFSET} m ahead closer than {COLLISION_DIAMETER} m"
+    pairs = pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))] if len(pairs) else pairs.reshape(0, 2)
+    gaps = np.hypot(*(poses[:2, pairs[:, 0]] - poses[:2, pairs[:, 1]]))
+    same = gaps <= COINCIDENT_DISTANCE
+    xmin, xmax, ymin, ymax = arena
+    x, y = poses[0], poses[1]
+    outside = np.flatnonzero((x < xmin) | (x > xmax) | (y < ymin) | (y > ymax))
+    return StartingViolations(
+        coinciding=pairs[same].astype(np.int64),
+        overlapping=pairs[~same].astype(np.int64),
+        outside=outside.astype(np.int64),
+        rule=rule,
+    )
+
+
+def _pairs(pairs: np.ndarray, most: int = 5) -> str:
+    """``"0 and 1, 2 and 5"`` for the first ``most`` pairs ``(K, 2)``, and how many more."""
+    text = ", ".join(f"{i} and {j}" for i, j in pairs[:most].tolist())
+    return text + (f", and {len(pairs) - most} more pair(s)" if len(pairs) > most else "")

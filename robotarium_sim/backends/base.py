@@ -59,6 +59,11 @@ class RayHits:
     obstacle: np.ndarray
 
 
+def closed_error(backend: object, call: str) -> RuntimeError:
+    """The error every backend raises when ``call`` is made after its ``close()``."""
+    return RuntimeError(f"{call}() after close(): this {type(backend).__name__} is closed")
+
+
 @runtime_checkable
 class Backend(Protocol):
     """The interface every backend implements.
@@ -93,7 +98,8 @@ class Backend(Protocol):
         ...
 
     def close(self) -> None:
-        """Release resources (the physics server). Safe to call twice."""
+        """Release resources (the physics server). Safe to call twice; afterwards every
+        other method raises ``RuntimeError`` (:func:`closed_error`)."""
         ...
 
     def wheel_angles(self) -> np.ndarray:

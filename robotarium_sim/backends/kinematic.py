@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robotarium_sim.backends.base import BodyMotion, RayHits
+from robotarium_sim.backends.base import BodyMotion, RayHits, closed_error
 from robotarium_sim.constants import ROBOT_DIAMETER, TIME_STEP
 from robotarium_sim.drive import wheels_to_unicycle
 from robotarium_sim.robots import RobotSpec, robot_spec
@@ -126,9 +126,11 @@ class KinematicBackend:
         self._wheel_angles = np.zeros((2, self.number_of_robots))
         self._unicycle = np.zeros((2, self.number_of_robots))  # [v; w] of the last step
         self._segments = np.zeros((0, 2, 2))
+        self._closed = False
 
     def step(self, wheel_speeds: np.ndarray) -> None:
         """Advance one step with wheel speeds ``(2, N)`` ``[left; right]`` rad/s held."""
+        self._require_open("step")
         speeds = check_wheel_speeds(wheel_speeds, self.number_of_robots)
         self._unicycle = wheels_to_unicycle(speeds, self._wheel_radius, self._base_length)
         self._wheel_angles += speeds * self.time_step
@@ -145,14 +147,22 @@ class KinematicBackend:
 
     def poses(self) -> np.ndarray:
         """Copy of the poses, shape ``(3, N)``, theta in ``(-pi, pi]``."""
+        self._require_open("poses")
         return self._poses.copy()
 
     def touching_pairs(self) -> np.ndarray:
         """Pairs ``(K, 2)``, ``i < j``, whose body discs (the robot's diameter) overlap."""
+        self._require_open("touching_pairs")
         return discs_overlapping(self._body_centres(), self.robot.diameter)
 
     def close(self) -> None:
-        """Nothing to release; present for the Backend protocol."""
+        """Nothing to release; afterwards the other methods refuse to run, as PyBullet's do
+        (``RuntimeError``). Safe to call twice."""
+        self._closed = True
+
+    def _require_open(self, call: str) -> None:
+        if self._closed:
+            raise closed_error(self, call)
 
     # -- sensor support ---------------------------------------------------------------------
 
@@ -163,10 +173,12 @@ class KinematicBackend:
 
     def wheel_angles(self) -> np.ndarray:
         """Integrated wheel speeds since the start, rad, ``(2, N)`` ``[left; right]``."""
+        self._require_open("wheel_angles")
         return self._wheel_angles.copy()
 
     def body_motion(self) -> BodyMotion:
         """Level bodies at axle height, moving with the last step's ``[v; w]``."""
+        self._require_open("body_motion")
         n = self.number_of_robots
         theta = self._poses[2]
         c, s = np.cos(theta), np.sin(theta)
@@ -186,6 +198,7 @@ class KinematicBackend:
         self, origins: np.ndarray, directions: np.ndarray, length: float, owners: np.ndarray
     ) -> RayHits:
         """Rays in the plane (``z`` ignored) against the body discs and obstacle segments."""
+        self._require_open("cast_rays")
         start = np.asarray(origins, dtype=float)[:, :2]
         rays = length * np.asarray(directions, dtype=float)[:, :2]
         owner = np.asarray(owners, dtype=np.int64)
@@ -211,11 +224,13 @@ class KinematicBackend:
     def add_obstacles(self, segments: np.ndarray, solid: bool = True) -> None:
         """Keep segments ``(M, 2, 2)`` for the rays; robots are not stopped by them, solid or
         not (this backend has no contact)."""
+        self._require_open("add_obstacles")
         segments = np.asarray(segments, dtype=float).reshape(-1, 2, 2)
         self._segments = np.concatenate((self._segments, segments))
 
     def obstacle_contacts(self) -> np.ndarray:
         """Pairs ``(robot, obstacle)`` ``(K, 2)`` whose body disc overlaps the segment."""
+        self._require_open("obstacle_contacts")
         if not len(self._segments):
             return np.zeros((0, 2), dtype=np.int64)
         gaps = segment_point_distances(self._body_centres().T, self._segments)

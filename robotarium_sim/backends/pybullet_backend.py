@@ -41,7 +41,7 @@ import warnings
 
 import numpy as np
 
-from robotarium_sim.backends.base import BodyMotion, RayHits
+from robotarium_sim.backends.base import BodyMotion, RayHits, closed_error
 from robotarium_sim.backends.kinematic import (
     check_initial_poses,
     check_wheel_speeds,
@@ -374,7 +374,7 @@ class PyBulletBackend:
         wheel_speeds : numpy.ndarray, shape (2, N)
             Rows ``[left; right]`` in rad/s, held for the whole step.
         """
-        self._require_open()
+        self._require_open("step")
         speeds = check_wheel_speeds(wheel_speeds, self.number_of_robots)
         self._apply(speeds)
         cid = self._client
@@ -398,7 +398,7 @@ class PyBulletBackend:
 
     def poses(self) -> np.ndarray:
         """Poses ``(3, N)`` ``[x; y; theta]`` read from the bodies, theta in ``(-pi, pi]``."""
-        self._require_open()
+        self._require_open("poses")
         if self._poses is None:
             self._poses = self._read_poses()
         return self._poses.copy()
@@ -429,7 +429,7 @@ class PyBulletBackend:
     def touching_pairs(self) -> np.ndarray:
         """Pairs ``(K, 2)``, ``i < j``, of robots whose bodies are in PyBullet's contact list
         with a contact distance ``<= 0``."""
-        self._require_open()
+        self._require_open("touching_pairs")
         cid = self._client
         # Only robots whose centres are near can touch; asking PyBullet for all N^2 pairs is slow.
         if self._poses is None:
@@ -449,7 +449,7 @@ class PyBulletBackend:
 
     def wheel_angles(self) -> np.ndarray:
         """The wheel joints' angles, rad, ``(2, N)`` ``[left; right]``; they start at 0."""
-        self._require_open()
+        self._require_open("wheel_angles")
         cid, joints, get = self._client, self._joints, pybullet.getJointStates
         angles = [
             [state[0] for state in get(body, joints, physicsClientId=cid)] for body in self._robots
@@ -459,7 +459,7 @@ class PyBulletBackend:
     def body_motion(self) -> BodyMotion:
         """The bases' poses and velocities, read from PyBullet (which reports them at the
         centre of mass) and moved to the body frame's origin, the axle midpoint."""
-        self._require_open()
+        self._require_open("body_motion")
         cid = self._client
         rows = []
         for body in self._robots:
@@ -492,7 +492,7 @@ class PyBulletBackend:
         estimate from the poses); rays that hit nothing there are cast on to their full
         length. Every answer is PyBullet's: the pieces cover each ray end to end.
         """
-        self._require_open()
+        self._require_open("cast_rays")
         base = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
         unit = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
         owner = np.asarray(owners, dtype=np.int64).reshape(-1)
@@ -602,7 +602,7 @@ class PyBulletBackend:
         :data:`OBSTACLE_HEIGHT` tall centred on it (a segment of zero length only for rays,
         which never see it). Rays see every box; robot bodies collide with it if ``solid``
         and pass through it otherwise."""
-        self._require_open()
+        self._require_open("add_obstacles")
         cid = self._client
         segments = np.asarray(segments, dtype=np.float64).reshape(-1, 2, 2)
         first = len(self._segments)
@@ -645,7 +645,7 @@ class PyBulletBackend:
         """Pairs ``(robot, obstacle)`` ``(K, 2)``, sorted: for solid obstacles those in
         PyBullet's contact list with a contact distance ``<= 0``; for the others those whose
         collider disc (from the poses) overlaps the segment."""
-        self._require_open()
+        self._require_open("obstacle_contacts")
         cid = self._client
         robot_of = {body: i for i, body in enumerate(self._robots)}
         found = set()
@@ -691,9 +691,9 @@ class PyBulletBackend:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def _require_open(self) -> None:
+    def _require_open(self, call: str) -> None:
         if self._client is None:
-            raise RuntimeError("this PyBulletBackend is closed")
+            raise closed_error(self, call)
 
 
 def _rotation_matrices(quaternions: np.ndarray) -> np.ndarray:

@@ -4,11 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 
+from robotarium_sim import validation
+
+#: Largest magnitude of an entry (m, m/s, rad/s) that certificates and mappings compute with.
+#: No robot's position or speed comes near it; beyond it the certificates' arithmetic (cubes
+#: of squared distances) overflows float64 or passes the QP solvers numbers they read as
+#: infinite, so such an input is refused up front rather than answered with garbage.
+LARGEST_MAGNITUDE = 1e6
+
 
 def checked_array(
     name: str, value: object, rows: int | tuple[int, ...], columns: int | None = None
 ) -> np.ndarray:
-    """Return ``value`` as a float array of shape ``(rows, N)``, or raise ``ValueError``.
+    """Return ``value`` as a float array of shape ``(rows, N)``, or raise.
+
+    The rule of :func:`robotarium_sim.validation.real_matrix`, with every entry finite and at
+    most :data:`LARGEST_MAGNITUDE` in magnitude.
 
     Parameters
     ----------
@@ -26,19 +37,13 @@ def checked_array(
     numpy.ndarray, shape (rows, N), float64
         A new array when ``value`` was not float64 already, else ``value`` itself; callers
         never write into it.
+
+    Raises
+    ------
+    TypeError
+        If ``value`` holds anything but real numbers (complex, booleans, strings, ...).
+    ValueError
+        If the shape is wrong, or an entry is NaN, inf or larger than
+        :data:`LARGEST_MAGNITUDE`; the message names ``name`` and the columns.
     """
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a numeric array; got {type(value).__name__}") from error
-    accepted = (rows,) if isinstance(rows, int) else rows
-    n = "N" if columns is None else columns
-    expected = " or ".join(f"({r}, {n})" for r in accepted)
-    if array.ndim != 2 or array.shape[0] not in accepted:
-        raise ValueError(f"{name} must have shape {expected}; got {array.shape}")
-    if columns is not None and array.shape[1] != columns:
-        raise ValueError(f"{name} must have shape {expected}; got {array.shape}")
-    if not np.all(np.isfinite(array)):
-        bad = np.flatnonzero(~np.all(np.isfinite(array), axis=0))
-        raise ValueError(f"{name} contains NaN/inf (column(s) {bad[:5].tolist()})")
-    return array
+    return validation.real_matrix(name, value, rows, columns, largest=LARGEST_MAGNITUDE)

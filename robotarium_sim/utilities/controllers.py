@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from robotarium_sim.utilities.misc import _matrix, _real, _wrap
+from robotarium_sim import validation
+from robotarium_sim.utilities.misc import _wrap
 from robotarium_sim.utilities.transformations import (
     create_si_to_uni_dynamics,
     create_si_to_uni_dynamics_with_backwards_motion,
@@ -96,14 +97,14 @@ def create_si_position_controller(
         ``si_position_controller(xi, positions)``: states ``(2, N)``, goal points ``(2, N)``
         -> velocities ``(2, N)`` ``[dx; dy]``.
     """
-    kx = _real("x_velocity_gain", x_velocity_gain, positive=True)
-    ky = _real("y_velocity_gain", y_velocity_gain, positive=True)
-    limit = _real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
+    kx = validation.real("x_velocity_gain", x_velocity_gain, positive=True)
+    ky = validation.real("y_velocity_gain", y_velocity_gain, positive=True)
+    limit = validation.real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
     gains = np.array([[kx], [ky]])
 
     def si_position_controller(xi: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        x = _matrix("xi", xi, 2)
-        goal = _matrix("positions", positions, 2, x.shape[1])
+        x = validation.real_matrix("xi", xi, 2, finite=False)
+        goal = validation.real_matrix("positions", positions, 2, x.shape[1], finite=False)
         return _limit_norm(gains * (goal - x), limit)
 
     return si_position_controller
@@ -128,12 +129,12 @@ def create_clf_unicycle_position_controller(
         ``position_uni_clf_controller(states, positions)``: poses ``(3, N)``, goal points
         ``(2, N)`` -> unicycle velocities ``(2, N)`` ``[v; w]``.
     """
-    kv = _real("linear_velocity_gain", linear_velocity_gain, nonnegative=True)
-    kw = _real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
+    kv = validation.real("linear_velocity_gain", linear_velocity_gain, nonnegative=True)
+    kw = validation.real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
 
     def position_uni_clf_controller(states: np.ndarray, positions: np.ndarray) -> np.ndarray:
-        x = _matrix("states", states, 3)
-        goal = _matrix("positions", positions, 2, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("positions", positions, 2, x.shape[1], finite=False)
         error = goal - x[:2]
         distance = np.linalg.norm(error, axis=0)
         # atan2(0, 0) is 0, and then distance is 0 too: no special case needed.
@@ -175,13 +176,13 @@ def create_clf_unicycle_pose_controller(
         ``pose_uni_clf_controller(states, poses)``: poses ``(3, N)``, goal poses ``(3, N)``
         -> unicycle velocities ``(2, N)`` ``[v; w]`` (not saturated; the testbed clips).
     """
-    gamma = _real("approach_angle_gain", approach_angle_gain)
-    k = _real("desired_angle_gain", desired_angle_gain)
-    h = _real("rotation_error_gain", rotation_error_gain)
+    gamma = validation.real("approach_angle_gain", approach_angle_gain)
+    k = validation.real("desired_angle_gain", desired_angle_gain)
+    h = validation.real("rotation_error_gain", rotation_error_gain)
 
     def pose_uni_clf_controller(states: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        x = _matrix("states", states, 3)
-        goal = _matrix("poses", poses, 3, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
         dx, dy = goal[0] - x[0], goal[1] - x[1]
         c, s = np.cos(goal[2]), np.sin(goal[2])
         # Goal position relative to the robot, in the goal's frame: R(-theta_goal) (p_g - p).
@@ -249,13 +250,15 @@ def create_hybrid_unicycle_pose_controller(
         ``(N,)`` passed as ``approach_state`` carries the phase between calls: it is cleared when a
         robot starts turning and set again when the robot is farther than ``position_error``.
     """
-    gain_v = _real("linear_velocity_gain", linear_velocity_gain, positive=True)
-    gain_w = _real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
-    speed_cap = _real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
-    turn_scale = _real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
-    tol_p = _real("position_error", position_error, nonnegative=True)
-    eps = _real("position_epsilon", position_epsilon, nonnegative=True)
-    tol_r = _real("rotation_error", rotation_error, nonnegative=True)
+    gain_v = validation.real("linear_velocity_gain", linear_velocity_gain, positive=True)
+    gain_w = validation.real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
+    speed_cap = validation.real(
+        "velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True
+    )
+    turn_scale = validation.real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
+    tol_p = validation.real("position_error", position_error, nonnegative=True)
+    eps = validation.real("position_epsilon", position_epsilon, nonnegative=True)
+    tol_r = validation.real("rotation_error", rotation_error, nonnegative=True)
     si_to_uni = create_si_to_uni_dynamics(gain_v, turn_scale)
 
     def pose_uni_hybrid_controller(
@@ -266,8 +269,8 @@ def create_hybrid_unicycle_pose_controller(
     ) -> np.ndarray:
         if approach_state is None:
             approach_state = input_approach_state
-        x = _matrix("states", states, 3)
-        goal = _matrix("poses", poses, 3, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
         n = x.shape[1]
         if approach_state is None:
             approaching = np.ones(n, dtype=bool)
@@ -322,15 +325,15 @@ def create_uni_position_controller(
     callable
         ``position_controller_uni(states (3, N), poses (2, N)) -> dxu (2, N)`` ``[v; w]``.
     """
-    kx = _real("x_velocity_gain", x_velocity_gain, positive=True)
-    ky = _real("y_velocity_gain", y_velocity_gain, positive=True)
-    limit = _real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
-    d = _real("projection_distance", projection_distance, positive=True)
+    kx = validation.real("x_velocity_gain", x_velocity_gain, positive=True)
+    ky = validation.real("y_velocity_gain", y_velocity_gain, positive=True)
+    limit = validation.real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
+    d = validation.real("projection_distance", projection_distance, positive=True)
     gains = np.array([[kx], [ky]])
 
     def position_controller_uni(states: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        x = _matrix("states", states, 3)
-        goal = _matrix("poses", poses, 2, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("poses", poses, 2, x.shape[1], finite=False)
         dxi = _limit_norm(gains * (goal - project_ahead(x, d)), limit)
         return unicycle_for_point_velocity(dxi, x, d, np.inf)
 
@@ -375,16 +378,16 @@ def create_pose_controller_clf(
     callable
         ``controller_clf(states (3, N), poses (3, N)) -> dxu (2, N)``.
     """
-    gamma = _real("approach_angle_gain", approach_angle_gain)
-    k = _real("desired_angle_gain", desired_angle_gain)
-    h = _real("rotation_error_gain", rotation_error_gain)
-    wheel_limit = _real("wheel_velocity_limit", wheel_velocity_limit, nonnegative=True)
-    r = _real("wheel_radius", wheel_radius, positive=True)
-    base = _real("base_length", base_length, positive=True)
+    gamma = validation.real("approach_angle_gain", approach_angle_gain)
+    k = validation.real("desired_angle_gain", desired_angle_gain)
+    h = validation.real("rotation_error_gain", rotation_error_gain)
+    wheel_limit = validation.real("wheel_velocity_limit", wheel_velocity_limit, nonnegative=True)
+    r = validation.real("wheel_radius", wheel_radius, positive=True)
+    base = validation.real("base_length", base_length, positive=True)
 
     def controller_clf(states: np.ndarray, poses: np.ndarray) -> np.ndarray:
-        x = _matrix("states", states, 3)
-        goal = _matrix("poses", poses, 3, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
         dxu = _pose_clf_velocities(x, goal, gamma, k, h)
         fastest = np.abs(dxu[0] / r) + np.abs(base * dxu[1] / (2 * r))  # max(|left|, |right|)
         over = fastest > wheel_limit
@@ -432,13 +435,15 @@ def create_pose_controller_hybrid(
         ``(2, N)``; with ``in_approach_state`` (``N`` flags, array or list, updated in place)
         it returns ``(dxu, in_approach_state)``.
     """
-    gain_v = _real("linear_velocity_gain", linear_velocity_gain, positive=True)
-    turn_scale = _real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
-    speed_cap = _real("velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True)
-    tol_p = _real("position_error", position_error)
-    eps = _real("position_epsilon", position_epsilon)
-    tol_r = _real("rotation_error", rotation_error)
-    gain_w = _real("angular_velocity_gain", angular_velocity_gain)
+    gain_v = validation.real("linear_velocity_gain", linear_velocity_gain, positive=True)
+    turn_scale = validation.real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
+    speed_cap = validation.real(
+        "velocity_magnitude_limit", velocity_magnitude_limit, nonnegative=True
+    )
+    tol_p = validation.real("position_error", position_error)
+    eps = validation.real("position_epsilon", position_epsilon)
+    tol_r = validation.real("rotation_error", rotation_error)
+    gain_w = validation.real("angular_velocity_gain", angular_velocity_gain)
     # V2.0.0's create_si_to_uni_dynamics: the heading error is measured without the gain.
     si_to_uni = heading_error_mapping(gain_v, turn_scale, gain_in_angle=False)
     remembered = {"approach_state": np.ones(0)}
@@ -446,8 +451,8 @@ def create_pose_controller_hybrid(
     def controller_hybrid(
         states: np.ndarray, poses: np.ndarray, in_approach_state: Any = None
     ) -> Any:
-        x = _matrix("states", states, 3)
-        goal = _matrix("poses", poses, 3, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
         n = x.shape[1]
         if in_approach_state is None:
             if remembered["approach_state"].shape[0] != n:
@@ -516,12 +521,18 @@ def create_pose_parking_controller_clf(
         wheel_radius,
         base_length,
     )
-    tol_p = _real("position_error", position_error)
-    tol_r = _real("rotation_error", rotation_error)
+    tol_p = validation.real("position_error", position_error)
+    tol_r = validation.real("rotation_error", rotation_error)
 
     def controller_clf_parking(states: np.ndarray, poses: np.ndarray) -> np.ndarray:
         dxu = clf(states, poses)
-        _park(dxu, _matrix("states", states, 3), _matrix("poses", poses, 3), tol_p, tol_r)
+        _park(
+            dxu,
+            validation.real_matrix("states", states, 3, finite=False),
+            validation.real_matrix("poses", poses, 3, finite=False),
+            tol_p,
+            tol_r,
+        )
         return dxu
 
     return controller_clf_parking
@@ -553,12 +564,18 @@ def create_pose_parking_controller_hybrid(
         position_epsilon,
         rotation_error,
     )
-    tol_p = _real("position_error", position_error)
-    tol_r = _real("rotation_error", rotation_error)
+    tol_p = validation.real("position_error", position_error)
+    tol_r = validation.real("rotation_error", rotation_error)
 
     def controller_hybrid_parking(states: np.ndarray, poses: np.ndarray) -> np.ndarray:
         dxu = hybrid(states, poses)
-        _park(dxu, _matrix("states", states, 3), _matrix("poses", poses, 3), tol_p, tol_r)
+        _park(
+            dxu,
+            validation.real_matrix("states", states, 3, finite=False),
+            validation.real_matrix("poses", poses, 3, finite=False),
+            tol_p,
+            tol_r,
+        )
         return dxu
 
     return controller_hybrid_parking

@@ -15,11 +15,9 @@ zero there, e.g. ``cycle_GL(2) = [[2, -1], [-1, 2]]``; V2.0.0 refuses them).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
-from robotarium_sim.utilities.misc import _count, _index, _matrix, _real
+from robotarium_sim import validation
 from robotarium_sim.utilities.random_draws import RandomLike, RandomSource, random_source
 
 __all__ = [
@@ -33,13 +31,6 @@ __all__ = [
     "random_connectedGL",
     "topological_neighbors",
 ]
-
-
-def _positive_count(name: str, value: Any) -> int:
-    n = _count(name, value)
-    if n == 0:
-        raise ValueError(f"{name} must be positive; got 0")
-    return n
 
 
 def _laplacian_from_edges(n: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
@@ -59,7 +50,7 @@ def cycle_GL(N: int) -> np.ndarray:
         Every node has degree 2 for ``N >= 3``; ``N = 2`` gives the single edge and ``N = 1``
         the isolated node.
     """
-    n = _positive_count("N", N)
+    n = validation.count("N", N, positive=True)
     nodes = np.arange(n)
     following = (nodes + 1) % n
     keep = nodes != following  # N = 1: no self-loop
@@ -78,14 +69,14 @@ def lineGL(N: int) -> np.ndarray:
     numpy.ndarray, shape (N, N)
         End nodes have degree 1, interior nodes 2 (``N = 1``: a zero matrix).
     """
-    n = _positive_count("N", N)
+    n = validation.count("N", N, positive=True)
     nodes = np.arange(n - 1)
     return _laplacian_from_edges(n, nodes, nodes + 1)
 
 
 def completeGL(N: int) -> np.ndarray:
     """Laplacian ``N I - 1 1^T`` of the complete graph on ``N`` nodes, shape ``(N, N)``."""
-    n = _positive_count("N", N)
+    n = validation.count("N", N, positive=True)
     return n * np.eye(n) - np.ones((n, n))
 
 
@@ -123,8 +114,8 @@ def random_connectedGL(v: int, e: int, *, rng: RandomLike = None) -> np.ndarray:
     -------
     numpy.ndarray, shape (v, v)
     """
-    n = _positive_count("v", v)
-    extra = _count("e", e)
+    n = validation.count("v", v, positive=True)
+    extra = validation.count("e", e)
     draws = random_source(rng)
     children = np.arange(1, n)
     # One scalar draw per node, in order, as the reference (a vectorised draw may differ).
@@ -156,8 +147,8 @@ def randomGL(v: int, e: int, *, rng: RandomLike = None) -> np.ndarray:
     -------
     numpy.ndarray, shape (v, v)
     """
-    n = _positive_count("v", v)
-    count = _count("e", e)
+    n = validation.count("v", v, positive=True)
+    count = validation.count("e", e)
     draws = random_source(rng)
     rows, cols = _random_extra_edges(draws, np.zeros((n, n)), count)
     return _laplacian_from_edges(n, rows, cols)
@@ -181,7 +172,7 @@ def topological_neighbors(L: np.ndarray, agent: int) -> np.ndarray:
     lap = np.asarray(L)
     if lap.ndim != 2 or lap.shape[0] != lap.shape[1]:
         raise ValueError(f"L must be a square (N, N) array; got shape {lap.shape}")
-    i = _index("agent", agent, lap.shape[0])
+    i = validation.index("agent", agent, lap.shape[0])
     row = lap[i] != 0
     row[i] = False
     return np.flatnonzero(row)
@@ -204,9 +195,9 @@ def delta_disk_neighbors(poses: np.ndarray, agent: int, delta: float) -> np.ndar
     numpy.ndarray of int, shape (M,)
         Indices of the robots in the disk, ascending.
     """
-    x = _matrix("poses", poses, (3, 2))
-    i = _index("agent", agent, x.shape[1])
-    radius = _real("delta", delta, nonnegative=True)
+    x = validation.real_matrix("poses", poses, (3, 2), finite=False)
+    i = validation.index("agent", agent, x.shape[1])
+    radius = validation.real("delta", delta, nonnegative=True)
     near = np.linalg.norm(x[:2] - x[:2, i : i + 1], axis=0) <= radius
     near[i] = False
     return np.flatnonzero(near)

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotarium_sim import validation
 from robotarium_sim.utilities.random_draws import RandomLike, RandomSource, random_source
 
 __all__ = [
@@ -113,57 +114,6 @@ def as_generator(rng: RngLike, name: str = "rng") -> np.random.Generator:
     )
 
 
-def _real(name: str, value: Any, *, positive: bool = False, nonnegative: bool = False) -> float:
-    """A finite real scalar argument, checked and converted to float."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise TypeError(f"{name} must be a real number; got {type(value).__name__}")
-    out = float(value)
-    if not math.isfinite(out):
-        raise ValueError(f"{name} must be finite; got {value!r}")
-    if positive and out <= 0:
-        raise ValueError(f"{name} must be positive; got {value!r}")
-    if nonnegative and out < 0:
-        raise ValueError(f"{name} must not be negative; got {value!r}")
-    return out
-
-
-def _count(name: str, value: Any) -> int:
-    """A non-negative integer argument (bools refused)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer; got {type(value).__name__}")
-    if value < 0:
-        raise ValueError(f"{name} must not be negative; got {value}")
-    return int(value)
-
-
-def _index(name: str, value: Any, size: int) -> int:
-    """An integer index into ``range(size)``."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise TypeError(f"{name} must be an integer; got {type(value).__name__}")
-    if not 0 <= value < size:
-        raise ValueError(f"{name} must be in [0, {size - 1}]; got {value}")
-    return int(value)
-
-
-def _matrix(
-    name: str, value: Any, rows: int | tuple[int, ...], columns: int | None = None
-) -> np.ndarray:
-    """A float ``(rows, N)`` array argument; ``rows`` may list several accepted row counts."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise TypeError(f"{name} must be a numeric array; got {type(value).__name__}") from exc
-    allowed = (rows,) if isinstance(rows, int) else rows
-    expected = " or ".join(f"({r}, N)" for r in allowed)
-    if arr.ndim != 2 or arr.shape[0] not in allowed:
-        raise ValueError(f"{name} must have shape {expected}; got shape {arr.shape}")
-    if columns is not None and arr.shape[1] != columns:
-        raise ValueError(
-            f"{name} must have one column per robot ({columns}); got shape {arr.shape}"
-        )
-    return arr
-
-
 def _wrap(angle: np.ndarray) -> np.ndarray:
     """Angles wrapped to ``[-pi, pi]``."""
     return np.arctan2(np.sin(angle), np.cos(angle))
@@ -205,10 +155,10 @@ def generate_initial_conditions(
     ValueError
         If ``N`` points at ``spacing`` do not fit on the grid, or an argument is out of range.
     """
-    n = _count("N", N)
-    step = _real("spacing", spacing, positive=True)
-    w = _real("width", width, positive=True)
-    h = _real("height", height, positive=True)
+    n = validation.count("N", N)
+    step = validation.real("spacing", spacing, positive=True)
+    w = validation.real("width", width, positive=True)
+    h = validation.real("height", height, positive=True)
     gen = as_generator(rng)
 
     nx = math.floor(w / step * (1 + _GRID_SLACK)) + 1
@@ -254,10 +204,10 @@ def at_pose(
         ``np.nonzero`` of the "done" mask, as the reference returns it, so that
         ``np.size(at_pose(x, goals)) == N`` means every robot is there.
     """
-    x = _matrix("states", states, 3)
-    goal = _matrix("poses", poses, 3, x.shape[1])
-    tol_p = _real("position_error", position_error, nonnegative=True)
-    tol_r = _real("rotation_error", rotation_error, nonnegative=True)
+    x = validation.real_matrix("states", states, 3, finite=False)
+    goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
+    tol_p = validation.real("position_error", position_error, nonnegative=True)
+    tol_r = validation.real("rotation_error", rotation_error, nonnegative=True)
     distance = np.linalg.norm(x[:2] - goal[:2], axis=0)
     heading = np.abs(_wrap(x[2] - goal[2]))
     return np.nonzero((distance <= tol_p) & (heading <= tol_r))
@@ -282,9 +232,9 @@ def at_position(
     tuple of one numpy.ndarray of int
         ``np.nonzero`` of the "done" mask, as :func:`at_pose`.
     """
-    x = _matrix("states", states, (3, 2))
-    goal = _matrix("points", points, 2, x.shape[1])
-    tol = _real("position_error", position_error, nonnegative=True)
+    x = validation.real_matrix("states", states, (3, 2), finite=False)
+    goal = validation.real_matrix("points", points, 2, x.shape[1], finite=False)
+    tol = validation.real("position_error", position_error, nonnegative=True)
     return np.nonzero(np.linalg.norm(x[:2] - goal, axis=0) <= tol)
 
 
@@ -349,7 +299,7 @@ def determine_marker_size(robotarium_instance: Any, marker_size_meters: float) -
         Value for ``Axes.scatter(..., s=...)``: the square of the diameter in points, as the
         reference returns it (marker sizes are areas).
     """
-    size = _real("marker_size_meters", marker_size_meters, nonnegative=True)
+    size = validation.real("marker_size_meters", marker_size_meters, nonnegative=True)
     return (size * _points_per_meter(robotarium_instance, 0)) ** 2
 
 
@@ -369,15 +319,8 @@ def determine_font_size(robotarium_instance: Any, font_height_meters: float) -> 
     float
         Font size in points (not squared).
     """
-    height = _real("font_height_meters", font_height_meters, nonnegative=True)
+    height = validation.real("font_height_meters", font_height_meters, nonnegative=True)
     return height * _points_per_meter(robotarium_instance, 1)
-
-
-def _positive_count(name: str, value: Any) -> int:
-    n = _count(name, value)
-    if n == 0:
-        raise ValueError(f"{name} must be positive; got 0")
-    return n
 
 
 def generate_random_positions(
@@ -422,11 +365,11 @@ def generate_random_positions(
     RuntimeError
         If ``N`` positions were not found within ``max_attempts`` candidates.
     """
-    n = _positive_count("N", N)
-    step = _real("spacing", spacing, positive=True)
-    w = _real("width", width, positive=True)
-    h = _real("height", height, positive=True)
-    attempts = _positive_count("max_attempts", max_attempts)
+    n = validation.count("N", N, positive=True)
+    step = validation.real("spacing", spacing, positive=True)
+    w = validation.real("width", width, positive=True)
+    h = validation.real("height", height, positive=True)
+    attempts = validation.count("max_attempts", max_attempts, positive=True)
     draws = random_source(rng)
     capacity = math.floor(w * h / step**2)
     if n > capacity:
@@ -507,9 +450,9 @@ def generate_initial_poses(
     numpy.ndarray, shape (3, N)
         Rows ``[x; y; theta]``, the slots in the order drawn.
     """
-    n = _count("N", N)
-    w = _real("width", width, nonnegative=True)
-    h = _real("height", height, nonnegative=True)
+    n = validation.count("N", N)
+    w = validation.real("width", width, nonnegative=True)
+    h = validation.real("height", height, nonnegative=True)
     xs = np.linspace(-w / 2, w / 2, 11)
     slots = [(x, y, np.pi / 2 if y < 0 else -np.pi / 2) for x in xs for y in (-h / 2, h / 2)]
     if n > len(slots):
@@ -537,12 +480,12 @@ def create_at_pose(position_error: float = 0.05, rotation_error: float = 0.2) ->
         ``check_at_pose(states (3, N), poses (3, N)) -> (done, idxs)``: ``idxs`` the boolean
         mask ``(N,)`` of robots within both tolerances, ``done`` the Python bool ``all(idxs)``.
     """
-    tol_p = _real("position_error", position_error, nonnegative=True)
-    tol_r = _real("rotation_error", rotation_error, nonnegative=True)
+    tol_p = validation.real("position_error", position_error, nonnegative=True)
+    tol_r = validation.real("rotation_error", rotation_error, nonnegative=True)
 
     def check_at_pose(states: np.ndarray, poses: np.ndarray) -> tuple[bool, np.ndarray]:
-        x = _matrix("states", states, 3)
-        goal = _matrix("poses", poses, 3, x.shape[1])
+        x = validation.real_matrix("states", states, 3, finite=False)
+        goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
         near = np.linalg.norm(x[:2] - goal[:2], axis=0) <= tol_p
         aligned = np.abs(_wrap(x[2] - goal[2])) <= tol_r
         idxs = near & aligned
@@ -566,13 +509,13 @@ def create_at_position(position_error: float = 0.05) -> GoalCheck:
         (only the first two rows are used): ``idxs`` the boolean mask ``(N,)``, ``done`` the
         Python bool ``all(idxs)``.
     """
-    tol = _real("position_error", position_error, nonnegative=True)
+    tol = validation.real("position_error", position_error, nonnegative=True)
 
     def check_at_position(states: np.ndarray, positions: np.ndarray) -> tuple[bool, np.ndarray]:
         x = np.asarray(states, dtype=float)
         if x.ndim != 2 or x.shape[0] < 2:
             raise ValueError(f"states must have shape (M, N) with M >= 2; got shape {x.shape}")
-        goal = _matrix("positions", positions, 2, x.shape[1])
+        goal = validation.real_matrix("positions", positions, 2, x.shape[1], finite=False)
         idxs = np.linalg.norm(x[:2] - goal, axis=0) <= tol
         return bool(np.all(idxs)), idxs
 
@@ -625,7 +568,7 @@ def calculate_global_distance_points(
     numpy.ndarray, shape (2, S, N)
         ``[x; y]`` of each sensor's hit point.
     """
-    x = _matrix("poses", poses, 3)
+    x = validation.real_matrix("poses", poses, 3, finite=False)
     mounts = np.asarray(
         getattr(robotarium_instance, "distance_sensors_orientation", DISTANCE_SENSOR_MOUNTS),
         dtype=float,
@@ -634,7 +577,9 @@ def calculate_global_distance_points(
         raise ValueError(
             f"distance_sensors_orientation must have shape (3, S); got shape {mounts.shape}"
         )
-    reading = _matrix("distances", distances, mounts.shape[1], x.shape[1]).copy()
+    reading = validation.real_matrix(
+        "distances", distances, mounts.shape[1], x.shape[1], finite=False
+    ).copy()
     reading[reading < 0] = np.nan
     c, s = np.cos(x[2]), np.sin(x[2])  # (N,)
     mx, my, mh = (row[:, None] for row in mounts)  # (S, 1) each, broadcast over robots

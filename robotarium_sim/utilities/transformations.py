@@ -18,11 +18,11 @@ Differences from the reference (``rps.utilities.transformations``), all delibera
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 
+from robotarium_sim import validation
 from robotarium_sim.barriers.arrays import checked_array
 
 # What ``from rps.utilities.transformations import *`` gives a script: the reference module's
@@ -39,20 +39,6 @@ __all__ = [
 #: ``f(dxi (2, N), poses (3, N)) -> dxu (2, N)`` and the like.
 VelocityMap = Callable[[np.ndarray, np.ndarray], np.ndarray]
 StateMap = Callable[[np.ndarray], np.ndarray]
-
-
-def _check_parameter(
-    name: str, value: float, *, allow_zero: bool = False, allow_inf: bool = False
-) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number; got {value!r}") from error
-    finite = math.isfinite(number) or (allow_inf and number == math.inf)
-    if not finite or number < 0.0 or (number == 0.0 and not allow_zero):
-        bound = "non-negative" if allow_zero else "positive"
-        raise ValueError(f"{name} must be finite and {bound}; got {value!r}")
-    return number
 
 
 def _checked_velocities_and_poses(
@@ -221,8 +207,8 @@ def heading_error_mapping(
     callable
         ``si_to_uni_dyn(dxi (2, N), poses (3, N)) -> dxu (2, N)``.
     """
-    gain = _check_parameter("linear_velocity_gain", linear_velocity_gain)
-    limit = _check_parameter("angular_velocity_limit", angular_velocity_limit, allow_zero=True)
+    gain = validation.real("linear_velocity_gain", linear_velocity_gain, positive=True)
+    limit = validation.real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
 
     def si_to_uni_dyn(dxi: np.ndarray, poses: np.ndarray) -> np.ndarray:
         dxi, poses = _checked_velocities_and_poses(dxi, poses, "dxi")
@@ -257,9 +243,9 @@ def create_si_to_uni_mapping(
     uni_to_si_states : callable
         ``poses (3, N) -> points (2, N)``, the projected points.
     """
-    distance = _check_parameter("projection_distance", projection_distance)
-    limit = _check_parameter(
-        "angular_velocity_limit", angular_velocity_limit, allow_zero=True, allow_inf=True
+    distance = validation.real("projection_distance", projection_distance, positive=True)
+    limit = validation.real(
+        "angular_velocity_limit", angular_velocity_limit, nonnegative=True, allow_inf=True
     )
 
     def si_to_uni_dyn(dxi: np.ndarray, poses: np.ndarray) -> np.ndarray:
@@ -281,7 +267,7 @@ def create_uni_to_si_dynamics(projection_distance: float = 0.05) -> VelocityMap:
         ``uni_to_si_dyn(dxu (2, N), poses (3, N)) -> dxi (2, N)``:
         ``dxi = v heading + projection_distance w normal``.
     """
-    distance = _check_parameter("projection_distance", projection_distance)
+    distance = validation.real("projection_distance", projection_distance, positive=True)
 
     def uni_to_si_dyn(dxu: np.ndarray, poses: np.ndarray) -> np.ndarray:
         dxu, poses = _checked_velocities_and_poses(dxu, poses, "dxu")
@@ -305,7 +291,7 @@ def create_uni_to_si_mapping(
         ``si_states`` projected along the headings of ``uni_states``,
         ``si_states - projection_distance [cos theta; sin theta]``.
     """
-    distance = _check_parameter("projection_distance", projection_distance)
+    distance = validation.real("projection_distance", projection_distance, positive=True)
     uni_to_si_dyn = create_uni_to_si_dynamics(distance)
 
     def si_to_uni_states(uni_states: np.ndarray, si_states: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from robotarium_sim import report_text
+from robotarium_sim import report_text, validation
 from robotarium_sim.utilities.random_draws import RandomSource, random_source
 from robotarium_sim.v2.robotarium_abc import DEFAULT_ROBOT, ARobotarium
 
@@ -114,6 +114,7 @@ class Robotarium(ARobotarium):
         rng = None if seed is None else self._random
         self.max_initialization_steps = max_initialization_steps
         count, goals = _deployment(number_of_robots, initial_conditions, rng)
+        self._goals = goals  # checked as the start of the run when the testbed is made
         if skip_initialization:
             start = goals
         else:
@@ -148,6 +149,11 @@ class Robotarium(ARobotarium):
             self.initialize(goals)
         self.initializing = False
         self._monitor.paused = False
+
+    def _starting_poses(self) -> np.ndarray:
+        """The run starts where the initialization phase ends: the initial conditions
+        (the charger poses the robots come from are V2's own)."""
+        return self._goals
 
     def initialize(self, initial_conditions: np.ndarray) -> None:
         """Drive the robots to ``initial_conditions`` ``(3, N)`` as V2's verifier does.
@@ -304,16 +310,12 @@ def _deployment(
     number_of_robots: int, initial_conditions: np.ndarray, rng: RandomSource | None
 ) -> tuple[int, np.ndarray]:
     """The robot count and the float64 poses ``(3, N)`` the initialization phase drives to."""
-    if isinstance(number_of_robots, bool) or not isinstance(number_of_robots, (int, np.integer)):
-        raise TypeError(
-            f"number_of_robots must be an integer, got {type(number_of_robots).__name__}"
-        )
-    given = np.asarray(initial_conditions, dtype=float)
-    count = int(number_of_robots)
+    count = validation.integer("number_of_robots", number_of_robots)
+    given = validation.real_array("initial_conditions", initial_conditions, finite=False)
     if count == -1 and given.size:
         count = given.shape[-1] if given.ndim == 2 else 0
     if count <= 0:
-        raise ValueError(f"number_of_robots must be positive, got {number_of_robots}")
+        raise ValueError(f"number_of_robots must be positive; got {number_of_robots}")
     if given.size == 0:
         goals = _v2_utility("misc", "generate_random_poses")(
             count, spacing=0.5, width=2.75, height=1.75, rng=rng

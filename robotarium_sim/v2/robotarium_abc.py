@@ -22,6 +22,7 @@ import numpy as np
 from matplotlib.colors import Colormap
 
 from robotarium_sim import robotarium as testbed
+from robotarium_sim import validation
 from robotarium_sim.drive import clip_wheel_speeds, unicycle_to_wheels, wheels_to_unicycle
 from robotarium_sim.v2.figure import GTernalFigure
 
@@ -197,33 +198,35 @@ class ARobotarium(testbed.Robotarium, metaclass=ABCMeta):
 
         Unlike the classic API, V2 does not cut the commands to ``MAX_LINEAR_VELOCITY`` and
         ``MAX_ANGULAR_VELOCITY``: the actuator check sees them whole, and :meth:`step` clips
-        the wheels. Assignment broadcasts as numpy's does (one column for several ids).
+        the wheels. Column ``k`` goes to robot ``ids[k]``; one column goes to every id (V2's
+        assignment broadcasts).
 
         Raises
         ------
+        TypeError
+            If an id is not an integer (a bool, a float, ...) or ``velocities`` holds
+            anything but real numbers (see :func:`robotarium_sim.validation.robot_ids`).
         ValueError
-            If an id is out of range, ``velocities`` does not fit ``(2, len(ids))``, or holds
-            NaN or inf.
+            If ids repeat or are out of range, or ``velocities`` does not fit
+            ``(2, len(ids))`` or holds NaN or inf.
+        RuntimeError
+            After :meth:`close`.
         """
+        self._require_open("set_velocities")
         index = self._robot_ids(ids)
-        commands = np.asarray(velocities, dtype=float)
+        commands = validation.real_array("velocities", velocities)
         if (
             commands.ndim != 2
             or commands.shape[0] != 2
             or commands.shape[1] > self.number_of_robots
         ):
             raise ValueError(
-                f"velocities must have shape (2, K) with K <= {self.number_of_robots}, "
+                f"velocities must have shape (2, K) with K <= {self.number_of_robots}; "
                 f"got {commands.shape}"
             )
-        if not np.all(np.isfinite(commands)):
-            raise ValueError("velocities contain NaN or inf")
-        try:
-            self.velocities[:, index] = commands
-        except ValueError as error:
-            raise ValueError(
-                f"velocities of shape {commands.shape} do not fit {index.size} ids"
-            ) from error
+        if commands.shape[1] not in (1, index.size):
+            raise ValueError(f"velocities of shape {commands.shape} do not fit {index.size} ids")
+        self.velocities[:, index] = commands
 
     def step(self) -> None:
         """Advance one ``TIME_STEP`` (see :meth:`robotarium_sim.robotarium.Robotarium.step`)."""
