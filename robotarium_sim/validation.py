@@ -46,6 +46,8 @@ _SHORT.maxstring = 40
 _SHORT.maxother = 60
 _SHORT.maxlist = _SHORT.maxtuple = _SHORT.maxdict = _SHORT.maxset = 8
 _SHORT.maxlevel = 3
+#: The longest quoted value in a message, characters.
+_LONGEST = 120
 
 #: What a numpy array of each dtype kind holds, in words, for the messages.
 _KIND_WORDS = {
@@ -62,12 +64,15 @@ _KIND_WORDS = {
 
 
 def shown(value: object) -> str:
-    """``repr(value)``, shortened to at most about 60 characters per item (for messages)."""
+    """``repr(value)`` on one line, shortened to at most 120 characters (for messages)."""
     if isinstance(value, np.ndarray):
         with np.printoptions(threshold=8, edgeitems=3, precision=6):
             text = repr(value)
-        return text if len(text) <= 120 else text[:117] + "..."
-    return _SHORT.repr(value)
+    else:
+        text = _SHORT.repr(value)
+    if "\n" in text:
+        text = " ".join(text.split())
+    return text if len(text) <= _LONGEST else text[: _LONGEST - 3] + "..."
 
 
 def _is_bool(value: object) -> bool:
@@ -180,7 +185,7 @@ def _object_reals(name: str, array: np.ndarray) -> np.ndarray:
     """An object array whose every element is a real number, as float64."""
     for item in array.flat:
         if _real_scalar(item) is None:
-            raise TypeError(f"{name} must hold real numbers; got {shown(item)} in it")
+            raise TypeError(f"{name} must hold real numbers; got {shown(item)} among them")
     return array.astype(np.float64)
 
 
@@ -330,7 +335,9 @@ def robot_ids(ids: Any, number_of_robots: int, *, name: str = "ids") -> np.ndarr
         items = np.asarray(ids, dtype=object).reshape(-1) if kind != "O" else flat
         for item in items:
             if _is_bool(item) or not isinstance(item, (numbers.Integral, np.integer)):
-                raise TypeError(f"{name} must be integer robot indices; got {shown(item)} in it")
+                raise TypeError(
+                    f"{name} must be integer robot indices; got {shown(item)} among them"
+                )
         values = [int(item) for item in items]
     elif kind in "iu":
         values = None

@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from robotarium_sim import validation
 from robotarium_sim.sensors.geometry import ray_circle_distances, ray_segment_distances
 from robotarium_sim.utilities.misc import as_generator
 
@@ -28,14 +29,10 @@ RandomLike = int | np.random.Generator | np.random.RandomState | None
 def _checked(
     poses: np.ndarray, obstacles: np.ndarray | None, orientation: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    poses = np.asarray(poses, dtype=float)
-    if poses.ndim != 2 or poses.shape[0] != 3:
-        raise ValueError(f"poses must have shape (3, N), got {poses.shape}")
-    orientation = np.asarray(orientation, dtype=float)
-    if orientation.ndim != 2 or orientation.shape[0] != 3:
-        raise ValueError(
-            f"distance_sensors_orientation must have shape (3, S), got {orientation.shape}"
-        )
+    poses = validation.real_matrix("poses", poses, 3, finite=False)
+    orientation = validation.real_matrix(
+        "distance_sensors_orientation", orientation, 3, finite=False
+    )
     if obstacles is None or np.size(obstacles) == 0:
         segments = np.zeros((0, 2, 2))
     else:
