@@ -413,11 +413,11 @@ class Robotarium:
 
 def _caller_stacklevel() -> int:
     """The ``stacklevel`` that points a warning at the first caller outside this package."""
-    package = str(Path(__file__).resolve().parent)
+    package = Path(__file__).resolve().parent
     frame = inspect.currentframe()
     frame = frame.f_back if frame is not None else None  # the function that warns
     level = 1
-    while frame is not None and str(Path(frame.f_code.co_filename).resolve()).startswith(package):
+    while frame is not None and package in Path(frame.f_code.co_filename).resolve().parents:
         frame = frame.f_back
         level += 1
     return level

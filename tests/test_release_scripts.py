@@ -28,8 +28,12 @@ Your simulation will take approximately 1 real seconds when deployed on the Robo
 \t Simulation had 30 iteration(s) where robots collided.
 
 \t Simulation had 10 iteration(s) where the actuator limits were exceeded.
+\t Simulation had 1 starting violation(s): robots placed overlapping, at the same point \
+or outside the arena.
 \t Simulation had 30 robot-pair contact(s) between bodies in the physics engine.
 """
+# The scripts start robots 2, 3 and 4 in collision on purpose (three pairs by the offset
+# rule, one by the classic simulator's): our starting-violation line says so.
 V1_REPORT = """\
 ##### DEBUG OUTPUT #####
 Your simulation will take approximately 1 real seconds when deployed on the Robotarium. \n
@@ -39,6 +43,8 @@ Your simulation will take approximately 1 real seconds when deployed on the Robo
 
 \t Simulation had 10 iteration(s) where the actuator limits of at least one robot were \
 exceeded and thresholded to their maximum rotational velocity.
+\t Simulation had 3 starting violation(s): robots placed overlapping, at the same point \
+or outside the arena.
 \t Simulation had 30 robot-pair contact(s) between bodies in the physics engine.
 """
 V2_TEXT = """\
@@ -52,6 +58,8 @@ Errors:
 \t Simulation had 14 time steps where robots were outside boundaries.
 
 Please fix the noted errors in your simulation; otherwise, your experiment will be rejected.
+\t Simulation had 3 starting violation(s): robots placed overlapping, at the same point \
+or outside the arena.
 \t Simulation had 60 robot-pair contact(s) between bodies in the physics engine.
 """
 # The GTernal's body sits 0.01 m ahead of its axle, so the facing pair (2, 3), 0.12 m apart
