@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 import qpsolvers
 
-from robotarium_sim import events
+from robotarium_sim import events, validation
 from robotarium_sim.barriers.arrays import checked_array
 from robotarium_sim.barriers.failures import BarrierFailureWarning
 from robotarium_sim.barriers.qp import (
@@ -55,24 +55,13 @@ from robotarium_sim.utilities.transformations import (
 
 
 def checked_gain(name: str, value: float) -> float:
-    """``value`` as a finite positive float, or ``ValueError`` naming ``name``."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number; got {value!r}") from error
-    if not (math.isfinite(number) and number > 0.0):
-        raise ValueError(f"{name} must be finite and positive; got {value!r}")
-    return number
+    """``value`` as a finite positive float (:func:`robotarium_sim.validation.real`)."""
+    return validation.real(name, value, positive=True)
 
 
 def checked_count(name: str, value: int) -> int:
-    """``value`` as a positive ``int``: ``TypeError`` if it is no integer, ``ValueError`` if
-    it is not positive, each naming ``name``."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer; got {type(value).__name__}")
-    if value <= 0:
-        raise ValueError(f"{name} must be positive; got {value!r}")
-    return int(value)
+    """``value`` as a positive ``int`` (:func:`robotarium_sim.validation.count`)."""
+    return validation.count(name, value, positive=True)
 
 
 def checked_obstacles(obstacles: object) -> np.ndarray:
