@@ -25,6 +25,7 @@ from robotarium_sim.barriers import (
     solve_barrier_qp,
 )
 from robotarium_sim.barriers.problem import BarrierProblem
+from robotarium_sim.barriers.solver import preset_for
 from robotarium_sim.barriers.wheel_qp import build_unicycle_wheel_qp, wheel_matrix
 from robotarium_sim.utilities import barrier_certificates as bc
 
@@ -196,6 +197,43 @@ def test_feasible_nominal_is_returned_exactly_without_the_solver() -> None:
     result = solve_barrier_qp(problem)
     assert result.ok and result.attempts == 0 and result.residual == 0.0
     np.testing.assert_array_equal(result.x, u.reshape(4, order="F"))
+
+
+def test_equality_constraints_are_solved_by_the_legacy_preset_and_it_says_so() -> None:
+    # min (u0 - 0.3)^2 + (u1 + 0.1)^2 with u0 + u1 = 0, u0 <= 0.1: the answer is (0.1, -0.1).
+    problem = qpsolvers.Problem(
+        sp.identity(2, format="csc") * 2.0,
+        np.array([-0.6, 0.2]),
+        sp.csc_matrix(np.array([[1.0, 0.0]])),
+        np.array([0.1]),
+        sp.csc_matrix(np.array([[1.0, 1.0]])),
+        np.array([0.0]),
+    )
+    assert preset_for(problem, "fast") == preset_for(problem, "legacy") == "legacy"
+    result = solve_barrier_qp(problem, preset="fast")
+    assert result.ok and result.preset == "legacy" and result.attempts == 1
+    np.testing.assert_allclose(result.x, [0.1, -0.1], atol=1e-6)
+    with pytest.raises(ValueError, match="preset must be one of"):
+        preset_for(problem, "quick")
+
+
+def test_result_names_the_preset_that_solved() -> None:
+    x, dxi = packed_crowd(seed=5)
+    problem = build_si_barrier_qp(
+        dxi, x, barrier_gain=GAMMA, safety_radius=RADIUS, magnitude_limit=LIMIT, boundary=ARENA
+    )
+    assert preset_for(problem, "fast") == "fast"
+    assert solve_barrier_qp(problem).preset == "fast"
+    assert solve_barrier_qp(problem, preset="legacy").preset == "legacy"
+    apart = build_si_barrier_qp(
+        np.array([[-0.1, 0.1], [0.05, 0.0]]),
+        np.array([[0.0, 1.0], [0.0, 0.0]]),
+        barrier_gain=GAMMA,
+        safety_radius=RADIUS,
+        magnitude_limit=LIMIT,
+        prune=False,
+    )
+    assert solve_barrier_qp(apart).preset is None  # closed form: no solver ran
 
 
 # --- certificates: failures and validation -----------------------------------------------------
@@ -623,7 +661,7 @@ def test_warm_start_on_the_crowd_is_as_good_as_cold() -> None:
     cold = solve_barrier_qp(problem, row_keys=keys)
     # From its own answer (multipliers matched by row identity) the solve ends at once.
     again = solve_barrier_qp(
-        problem, warm_start=WarmStart(cold.x, cold.y, keys, cold.rho), row_keys=keys
+        problem, warm_start=WarmStart(x=cold.x, y=cold.y, keys=keys, rho=cold.rho), row_keys=keys
     )
     assert again.ok and again.iterations <= 2 * 25
     assert again.residual <= 1e-6 and again.gap <= 1e-6

@@ -41,7 +41,7 @@ from robotarium_sim.barriers.body_safe import (
 )
 from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
 from robotarium_sim.barriers.liveness import DeadlockBreaker
-from robotarium_sim.barriers.solver import QPResult, WarmStart
+from robotarium_sim.barriers.solution import QPResult, WarmStart
 
 #: Rows of the answer with less slack than this (m/s) count as active for the liveness rule.
 ACTIVE_SLACK = 1e-5
@@ -241,24 +241,24 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         problem = relaxed_problem(built, violated, self.relaxation_weight)
         n_u, extra = built.u_nominal.size, violated.size
         memory = self._memory
-        if memory is not None and memory.x.size == n_u:
+        if memory is not None and memory.y is not None and memory.x.size == n_u:
             # The previous answer, with zero slacks, warm-starts the relaxed QP.
             self._memory = WarmStart(
-                np.concatenate((memory.x, np.zeros(extra))),
-                np.concatenate((memory.y, np.zeros(extra))),
-                memory.keys,
-                memory.rho,
+                x=np.concatenate((memory.x, np.zeros(extra))),
+                y=np.concatenate((memory.y, np.zeros(extra))),
+                keys=memory.keys,
+                rho=memory.rho,
             )
         result = self._solve(problem, built.keys)
         memory = self._memory
-        if memory is not None and memory.x.size == n_u + extra:
+        if memory is not None and memory.y is not None and memory.x.size == n_u + extra:
             # Kept without the slacks, so that the next (strict or relaxed) QP can start there.
             rows = memory.y.size - (n_u + extra)
             self._memory = WarmStart(
-                memory.x[:n_u].copy(),
-                np.concatenate((memory.y[:rows], memory.y[rows : rows + n_u])),
-                memory.keys,
-                memory.rho,
+                x=memory.x[:n_u].copy(),
+                y=np.concatenate((memory.y[:rows], memory.y[rows : rows + n_u])),
+                keys=memory.keys,
+                rho=memory.rho,
             )
         if not result.ok or result.x is None:
             return result

@@ -221,7 +221,7 @@ class BarrierCertificate:
         if result.ok and result.x is not None and result.y is not None:
             # Copies: the caller may write into the answer it gets.
             rho = result.rho if result.rho is not None or self._memory is None else self._memory.rho
-            self._memory = WarmStart(result.x.copy(), result.y.copy(), keys, rho)
+            self._memory = WarmStart(x=result.x.copy(), y=result.y.copy(), keys=keys, rho=rho)
         else:
             self._memory = None
         return result

@@ -22,7 +22,7 @@ import qpsolvers
 import scipy.sparse as sp
 
 from robotarium_sim.barriers.problem import constraint_residual
-from robotarium_sim.barriers.solver import QPResult
+from robotarium_sim.barriers.solution import QPResult
 
 #: cvxopt's options as every rps release sets them at import.
 REFERENCE_CVXOPT_OPTIONS: dict[str, float | int | bool] = {
@@ -98,11 +98,18 @@ def solve_like_reference(problem: qpsolvers.Problem, *, accept_unconverged: bool
         else:
             answer = cvxopt.solvers.qp(P, q, options=dict(REFERENCE_CVXOPT_OPTIONS))
     except (ValueError, ArithmeticError) as error:
-        return QPResult(None, False, float("inf"), f"cvxopt raised: {error}", 1)
+        return QPResult(
+            x=None, ok=False, residual=float("inf"), status=f"cvxopt raised: {error}", attempts=1
+        )
     status = str(answer["status"])
     x = np.array(answer["x"], dtype=np.float64).reshape(-1)
     ok = status == "optimal" or accept_unconverged
     residual = constraint_residual(problem, x)
     return QPResult(
-        x if ok else None, ok, residual, status, 1, iterations=int(answer["iterations"])
+        x=x if ok else None,
+        ok=ok,
+        residual=residual,
+        status=status,
+        attempts=1,
+        iterations=int(answer["iterations"]),
     )
