@@ -3,9 +3,11 @@ fatal (the run's results are on disk before this)."""
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from coverage_policies.response import STATION_TOLERANCE, ResponseResult
-from robotarium_experiments.outputs import PUBLISHED_TABLE2, atomic_path
+from robotarium_experiments.outputs import PUBLISHED_TABLE2
 from robotarium_experiments.plan import Plan
 from robotarium_experiments.progress import Progress
 from robotarium_experiments.results import PolicyOutcome
@@ -201,182 +203,211 @@ def _owner_times(outcome: PolicyOutcome, key: str | int) -> FloatArray:
 AGG_RENDERER = "agg"
 
 
-def _camera_call(
-    plan: Plan, outcome: PolicyOutcome
-) -> Callable[[Path, Callable[..., Any]], dict[str, Any]]:
-    out = plan.scenario.outputs
+@dataclass(frozen=True)
+class VideoWritten:
+    """What writing one video gave, for results.json and provenance.json.
 
-    def call(path: Path, f: Callable[..., Any]) -> dict[str, Any]:
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", RuntimeWarning)
-            got = f(
-                path,
-                outcome.run.positions,
-                outcome.headings,
-                plan.settings.domain.as_tuple(),
-                fps=out.video_fps,
-                every=out.video_every,
-                renderer=out.camera_renderer,
-                density=plan.settings.density,
-                kind=outcome.kind,
-                weights=outcome.cell_weights,
-            )
-        said = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
-        for w in caught:  # what is not the renderer's fallback is shown as usual
-            if not issubclass(w.category, RuntimeWarning):
-                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-        return {"frames": int(got.frames), "renderer": got.renderer, "gl": got.gl, "said": said}
+    Attributes
+    ----------
+    frames : int
+        Frames in the MP4.
+    view : str
+        ``"topdown"``, ``"camera"``, ``"response"`` or ``"compare"``.
+    renderer : str
+        What drew it (:data:`AGG_RENDERER`, or the camera's "osmesa", "egl", "tiny").
+    gl : dict of str or None
+        An OpenGL renderer's vendor, renderer and version strings (provenance.json only).
+    said : tuple of str
+        The renderer's fallback warnings, noted in the run.
+    details : Mapping[str, Any]
+        The view's own results.json fields (``mode``, ``event``, ``window``; ``policies``).
+    """
 
-    return call
+    frames: int
+    view: str
+    renderer: str = AGG_RENDERER
+    gl: dict[str, str] | None = None
+    said: tuple[str, ...] = ()
+    details: Mapping[str, Any] = field(default_factory=dict)
 
 
-def _compare_call(state: RunState) -> Callable[[Path, Callable[..., Any]], dict[str, Any]]:
-    plan = state.plan
-    out = plan.scenario.outputs
+@dataclass(frozen=True)
+class VideoJob:
+    """One video of a run.
 
-    def call(path: Path, f: Callable[..., Any]) -> dict[str, Any]:
-        from robotarium_experiments.video import CompareRun
+    Attributes
+    ----------
+    filename : str
+        Its file in the run directory.
+    policy : str or None
+        The policy it shows (``None`` for the side-by-side video).
+    write : callable
+        ``write(path)`` writes the video to ``path`` (atomically: every video writer goes
+        through `video.encoding.mp4_writer`) and says what it wrote.
+    """
 
-        runs = {
-            name: CompareRun(o.run.positions, o.headings, o.run.costs, o.kind, o.cell_weights)
-            for name, o in state.outcomes.items()
-        }
-        frames = f(
+    filename: str
+    policy: str | None
+    write: Callable[[Path], VideoWritten]
+
+
+def _write_topdown(state: RunState, outcome: PolicyOutcome, path: Path) -> VideoWritten:
+    from robotarium_experiments import video
+
+    plan, out = state.plan, state.plan.scenario.outputs
+    frames = video.write_topdown_video(
+        path,
+        outcome.run.positions,
+        outcome.headings,
+        plan.speeds,
+        plan.settings.density,
+        plan.settings.domain.as_tuple(),
+        kind=outcome.kind,
+        weights=outcome.cell_weights,
+        fps=out.video_fps,
+        every=out.video_every,
+    )
+    return VideoWritten(frames=int(frames), view="topdown")
+
+
+def _write_camera(state: RunState, outcome: PolicyOutcome, path: Path) -> VideoWritten:
+    from robotarium_experiments import video
+
+    plan, out = state.plan, state.plan.scenario.outputs
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RuntimeWarning)
+        got = video.write_camera_video(
             path,
-            runs,
-            plan.speeds,
-            plan.settings.density,
+            outcome.run.positions,
+            outcome.headings,
             plan.settings.domain.as_tuple(),
             fps=out.video_fps,
             every=out.video_every,
-            dt=plan.dt,
+            renderer=out.camera_renderer,
+            density=plan.settings.density,
+            kind=outcome.kind,
+            weights=outcome.cell_weights,
         )
-        return {"frames": int(frames), "view": "compare", "policies": list(runs)}
+    said = tuple(str(w.message) for w in caught if issubclass(w.category, RuntimeWarning))
+    for w in caught:  # what is not the renderer's fallback is shown as usual
+        if not issubclass(w.category, RuntimeWarning):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return VideoWritten(
+        frames=int(got.frames), view="camera", renderer=got.renderer, gl=got.gl, said=said
+    )
 
-    return call
 
+def _write_response(
+    state: RunState, result: ResponseResult, event: int, window: tuple[float, float], path: Path
+) -> VideoWritten:
+    from robotarium_experiments import video
 
-def render_videos(state: RunState, progress: Progress) -> None:
-    """The MP4s: per video policy its top-down, camera and (with a response section) response
-    videos, then the controllers side by side (``video_compare.mp4``) when more than one
-    finished. Each video's renderer goes into results.json, with the GL strings of an OpenGL
-    one into ``state.video_renderers`` (provenance.json); a camera renderer passed over is
-    noted in one line."""
     plan = state.plan
-    try:
-        from robotarium_experiments import video
-    except ImportError as error:
-        state.notes.append(f"video skipped: robotarium_experiments.video unavailable ({error})")
-        progress.note(state.notes[-1])
-        return
-    jobs: list[tuple[str, str, str | None, Callable[[Path, Callable[..., Any]], dict[str, Any]]]]
-    jobs = []
-    for name in plan.video_policies():
-        outcome = state.outcomes.get(name)
-        if outcome is None:
-            state.notes.append(f"video skipped: policy {name!r} did not finish")
-            continue
-        jobs += _policy_jobs(state, name, outcome)
-    out = plan.scenario.outputs
-    if out.video_compare:
-        if len(state.outcomes) >= 2:
-            jobs.append(("video_compare.mp4", "write_compare_video", None, _compare_call(state)))
-        else:
-            state.notes.append("video_compare.mp4 skipped: fewer than two policies finished")
-    for filename, function, name, call in jobs:
-        render = getattr(video, function, None)
-        if render is None:
-            state.notes.append(f"{filename} skipped: video.{function} is not implemented")
-            continue
-        try:
-            with atomic_path(state.directory / filename) as tmp:
-                info = call(tmp, render)
-        except Exception as error:
-            state.failures.append(f"{filename} failed: {type(error).__name__}: {error}")
-            progress.note(state.failures[-1])
-            continue
-        for line in info.pop("said", []):
-            state.notes.append(f"{filename}: {line}")
-            progress.note(state.notes[-1])
-        gl = info.pop("gl", None)
-        info.setdefault("renderer", AGG_RENDERER)
-        state.video_renderers[filename] = {"renderer": info["renderer"], "gl": gl}
-        state.videos.append({"file": filename, "policy": name, **info})
-        progress.note(f"video: {filename} ({info['frames']} frames, {info['renderer']})")
+    frames = video.write_response_video(
+        path,
+        result,
+        plan.settings.domain.as_tuple(),
+        window=window,
+        highlight=event,
+        density=plan.settings.density,
+        fps=plan.scenario.outputs.video_fps,
+        # Every step: a clip of seconds, at 30 fps in real time.
+        every=1,
+    )
+    details = {"mode": "single", "event": event, "window": list(window)}
+    return VideoWritten(frames=int(frames), view="response", details=details)
 
 
-def _policy_jobs(
-    state: RunState, name: str, outcome: PolicyOutcome
-) -> list[tuple[str, str, str | None, Callable[[Path, Callable[..., Any]], dict[str, Any]]]]:
-    plan = state.plan
-    out = plan.scenario.outputs
-    domain = plan.settings.domain.as_tuple()
-    positions, headings = outcome.run.positions, outcome.headings
-    jobs: list[tuple[str, str, str | None, Callable[[Path, Callable[..., Any]], dict[str, Any]]]]
+def _write_compare(state: RunState, path: Path) -> VideoWritten:
+    from robotarium_experiments import video
+
+    plan, out = state.plan, state.plan.scenario.outputs
+    runs = {
+        name: video.CompareRun(o.run.positions, o.headings, o.run.costs, o.kind, o.cell_weights)
+        for name, o in state.outcomes.items()
+    }
+    frames = video.write_compare_video(
+        path,
+        runs,
+        plan.speeds,
+        plan.settings.density,
+        plan.settings.domain.as_tuple(),
+        fps=out.video_fps,
+        every=out.video_every,
+        dt=plan.dt,
+    )
+    return VideoWritten(frames=int(frames), view="compare", details={"policies": list(runs)})
+
+
+def _policy_jobs(state: RunState, name: str, outcome: PolicyOutcome) -> list[VideoJob]:
+    """A policy's videos: top-down, camera and (with a response section) response."""
     jobs = [
-        (
-            f"video_topdown_{name}.mp4",
-            "write_topdown_video",
-            name,
-            lambda path, f: {
-                "frames": int(
-                    f(
-                        path,
-                        positions,
-                        headings,
-                        plan.speeds,
-                        plan.settings.density,
-                        domain,
-                        kind=outcome.kind,
-                        weights=outcome.cell_weights,
-                        fps=out.video_fps,
-                        every=out.video_every,
-                    )
-                ),
-                "view": "topdown",
-            },
+        VideoJob(
+            f"video_topdown_{name}.mp4", name, functools.partial(_write_topdown, state, outcome)
         ),
-        (
-            f"video_camera_{name}.mp4",
-            "write_camera_video",
-            name,
-            lambda path, f: {**_camera_call(plan, outcome)(path, f), "view": "camera"},
+        VideoJob(
+            f"video_camera_{name}.mp4", name, functools.partial(_write_camera, state, outcome)
         ),
     ]
     single = outcome.responses.get("single")
-    spec = plan.scenario.response
+    spec = state.plan.scenario.response
     if single is not None and spec is not None:
         found = response_video_window(single.result, spec.dwell)
         if found is None:
             state.notes.append(f"video_response_{name} skipped: no event was captured")
         else:
             event, window = found
-            jobs.append(
-                (
-                    f"video_response_{name}.mp4",
-                    "write_response_video",
-                    name,
-                    lambda path, f: {
-                        "frames": int(
-                            f(
-                                path,
-                                single.result,
-                                domain,
-                                window=window,
-                                highlight=event,
-                                density=plan.settings.density,
-                                fps=out.video_fps,
-                                # Every step: a clip of seconds, at 30 fps in real time.
-                                every=1,
-                            )
-                        ),
-                        "view": "response",
-                        "mode": "single",
-                        "event": event,
-                        "window": list(window),
-                    },
-                )
-            )
+            write = functools.partial(_write_response, state, single.result, event, window)
+            jobs.append(VideoJob(f"video_response_{name}.mp4", name, write))
     elif spec is not None:
         state.notes.append(f"video_response skipped: {name!r} has no single-event response run")
     return jobs
+
+
+def video_jobs(state: RunState) -> list[VideoJob]:
+    """The run's videos in order: per video policy `_policy_jobs`, then the controllers side
+    by side (``video_compare.mp4``) when more than one finished; what is skipped is noted."""
+    jobs: list[VideoJob] = []
+    for name in state.plan.video_policies():
+        outcome = state.outcomes.get(name)
+        if outcome is None:
+            state.notes.append(f"video skipped: policy {name!r} did not finish")
+            continue
+        jobs += _policy_jobs(state, name, outcome)
+    if state.plan.scenario.outputs.video_compare:
+        if len(state.outcomes) >= 2:
+            jobs.append(
+                VideoJob("video_compare.mp4", None, functools.partial(_write_compare, state))
+            )
+        else:
+            state.notes.append("video_compare.mp4 skipped: fewer than two policies finished")
+    return jobs
+
+
+def render_videos(state: RunState, progress: Progress) -> None:
+    """The MP4s of `video_jobs`; one that fails is noted, not fatal. Each video's renderer
+    goes into results.json, with the GL strings of an OpenGL one into
+    ``state.video_renderers`` (provenance.json); a camera renderer passed over is noted in
+    one line."""
+    for job in video_jobs(state):
+        try:
+            written = job.write(state.directory / job.filename)
+        except Exception as error:  # a broken video must not lose the run
+            state.failures.append(f"{job.filename} failed: {type(error).__name__}: {error}")
+            progress.note(state.failures[-1])
+            continue
+        for line in written.said:
+            state.notes.append(f"{job.filename}: {line}")
+            progress.note(state.notes[-1])
+        state.video_renderers[job.filename] = {"renderer": written.renderer, "gl": written.gl}
+        state.videos.append(
+            {
+                "file": job.filename,
+                "policy": job.policy,
+                "frames": written.frames,
+                "view": written.view,
+                **written.details,
+                "renderer": written.renderer,
+            }
+        )
+        progress.note(f"video: {job.filename} ({written.frames} frames, {written.renderer})")

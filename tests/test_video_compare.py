@@ -212,6 +212,32 @@ def test_run_without_libosmesa_falls_back_and_says_why(
     assert note.endswith("using PyBullet's TinyRenderer")
 
 
+def test_a_failing_video_is_noted_and_leaves_no_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def broken(path, *args, **kwargs):
+        # As a writer fails midway: mp4_writer's temporary file is removed, nothing is renamed.
+        with video.mp4_writer(path, 10.0) as writer:
+            writer.append_data(np.zeros((16, 16, 3), np.uint8))
+            raise RuntimeError("disk full")
+
+    monkeypatch.setattr(video, "write_topdown_video", broken)
+    monkeypatch.setattr(
+        video, "write_camera_video", lambda path, *a, **k: video.CameraVideo(0, "tiny")
+    )
+    data = {**SCENARIO, "outputs": {**SCENARIO["outputs"], "video_policy": "lloyd"}}
+    data["outputs"]["video_compare"] = False
+    d = tmp_path / "run"
+    d.mkdir()
+    report = execute(
+        build_plan(validate_data(data)), d, video=True, progress=Progress(io.StringIO())
+    )
+    assert report.exit_code != 0
+    assert "video_topdown_lloyd.mp4 failed: RuntimeError: disk full" in report.results["notes"]
+    assert [v["file"] for v in report.results["videos"]] == ["video_camera_lloyd.mp4"]
+    assert not list(d.glob("*topdown*")) and not list(d.glob(".*tmp*"))
+
+
 def test_video_policy_must_be_compared() -> None:
     from robotarium_experiments.scenario import ScenarioError
 
