@@ -13,11 +13,10 @@ from collections.abc import Callable
 from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.domain import Domain
-
-FloatArray = NDArray[np.float64]
 
 
 @runtime_checkable

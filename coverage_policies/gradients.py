@@ -35,8 +35,9 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.exact.boundary import CellBoundary
-from coverage_policies.exact.cells import build_cells, check_positions
+from coverage_policies.exact.cells import build_cells
 from coverage_policies.exact.generalized import (
     BoundaryNodes,
     check_densities,
@@ -46,8 +47,8 @@ from coverage_policies.exact.generalized import (
     shared_boundary_nodes,
 )
 from coverage_policies.exact.integrate import CellIntegrals, integrate_cells
+from coverage_policies.kinds import check_positions
 
-FloatArray = NDArray[np.float64]
 Bracket = Literal["derivation", "printed"]
 
 

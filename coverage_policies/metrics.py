@@ -17,12 +17,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from coverage_policies.partitions import (
-    PartitionKind,
-    check_positions,
-    owners_of_points,
-    score_coefficients,
-)
+from coverage_policies.kinds import PartitionKind, check_positions
+from coverage_policies.partitions import owners_of_points, score_coefficients
 
 
 @dataclass(frozen=True, eq=False)

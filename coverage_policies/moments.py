@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Sequence
 from typing import Literal
 
@@ -11,9 +10,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import PAPER_RESOLUTION, Domain
-from coverage_policies.partitions import check_positions, grid_partitioner, score_coefficients
-
-CellKind = Literal["voronoi", "power", "mw"]
+from coverage_policies.kinds import CELL_KINDS, CellKind, check_kind, check_positions
+from coverage_policies.partitions import grid_partitioner, score_coefficients
 
 
 def cell_moments(
@@ -53,32 +51,16 @@ def cell_moments(
     """
     dom = Domain.from_any(domain)
     p = check_positions(positions, dom)
-    if kind not in ("voronoi", "power", "mw"):
-        raise ValueError(f"kind must be 'voronoi', 'power' or 'mw', got {kind!r}")
+    check_kind(kind, CELL_KINDS)
     a, b = score_coefficients(kind, p.shape[0], weights)
     if method == "grid":
         part = grid_partitioner(density, dom, resolution).partition_scores(p, a, b)
         return part.mass, part.centroid
     if method == "exact":
-        exact = _exact_backend()
+        # Imported here: the exact geometry is loaded only by those who ask for it.
+        from coverage_policies.exact import exact_cell_moments
+
         w = None if weights is None or kind == "voronoi" else np.asarray(weights, dtype=float)
-        mass, centroid = exact(p, as_density(density), kind, w, dom)
+        mass, centroid = exact_cell_moments(p, as_density(density), kind, w, dom)
         return np.asarray(mass, dtype=float), np.asarray(centroid, dtype=float)
     raise ValueError(f"method must be 'grid' or 'exact', got {method!r}")
-
-
-def _exact_backend():
-    """``coverage_policies.exact.exact_cell_moments`` if that module provides it."""
-    try:
-        module = importlib.import_module("coverage_policies.exact")
-    except ModuleNotFoundError as err:
-        if err.name not in ("coverage_policies.exact", "coverage_policies"):
-            raise  # the exact package exists but one of its own imports is missing
-        module = None
-    fn = getattr(module, "exact_cell_moments", None)
-    if fn is None:
-        raise NotImplementedError(
-            "method='exact' needs coverage_policies.exact.exact_cell_moments, which is not "
-            "available yet; use method='grid'"
-        )
-    return fn

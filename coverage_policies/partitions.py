@@ -37,19 +37,14 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import PAPER_RESOLUTION, Domain, check_resolution
-
-PartitionKind = Literal["voronoi", "power", "mw", "general"]
-KINDS: tuple[str, ...] = ("voronoi", "power", "mw", "general")
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
+from coverage_policies.kinds import PartitionKind, check_positions, check_weights
 
 # A block resolved to one owner: (block size, flat block index, block row, block col, owner).
 _Resolved = tuple[int, IntArray, IntArray, IntArray, IntArray]
@@ -58,66 +53,26 @@ _Resolved = tuple[int, IntArray, IntArray, IntArray, IntArray]
 DEFAULT_LEVELS: tuple[int, ...] = (32, 16, 8, 4, 2, 1)
 
 
-def check_positions(
-    positions: ArrayLike, domain: Domain | None = None, *, name: str = "positions"
-) -> FloatArray:
-    """Validate robot positions, shape ``(N, 2)``, N >= 1, finite, inside ``domain`` if given.
-
-    A tolerance of 1e-9 of the domain size admits points on the boundary up to rounding.
-    """
-    p = np.asarray(positions, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] < 1:
-        raise ValueError(f"{name} must have shape (N, 2) with N >= 1, got shape {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be finite")
-    if domain is not None:
-        tol = 1e-9 * max(domain.width, domain.height)
-        outside = ~domain.contains(p, tol=tol)
-        if np.any(outside):
-            i = int(np.flatnonzero(outside)[0])
-            raise ValueError(
-                f"{name}[{i}] = {p[i].tolist()} lies outside the domain "
-                f"{domain.as_tuple()} ({int(outside.sum())} of {p.shape[0]} outside)"
-            )
-    return p
-
-
-def _check_weight_vector(weights: ArrayLike | None, n: int, kind: str, *, positive: bool):
-    if weights is None:
-        raise ValueError(f"weights are required for kind={kind!r} (shape ({n},))")
-    w = np.asarray(weights, dtype=float)
-    if w.shape != (n,):
-        raise ValueError(f"weights must have shape ({n},) for {n} robots, got shape {w.shape}")
-    if not np.all(np.isfinite(w)):
-        raise ValueError("weights must be finite")
-    if positive and np.any(w <= 0):
-        what = "speeds" if kind == "mw" else "multiplicative weights"
-        raise ValueError(f"weights ({what}) must be positive for kind={kind!r}, got {w.tolist()}")
-    return w
-
-
 def score_coefficients(
-    kind: str, n: int, weights: ArrayLike | None = None
+    kind: str, n: int, weights: ArrayLike | None = None, *, name: str = "weights"
 ) -> tuple[FloatArray, FloatArray]:
     """Coefficients ``(a, b)``, each shape ``(n,)``, of the score ``a_i ||q - p_i||^2 - b_i``.
 
     Parameters
     ----------
     kind : "voronoi" (weights ignored), "power" (weights = w_i, any sign), "mw" (weights =
-        maximum speeds v_i > 0) or "general" (weights = alpha_i > 0 of (9)).
+        maximum speeds v_i > 0) or "general" (weights = alpha_i > 0 of (9)); the weights are
+        checked by `coverage_policies.kinds.check_weights`.
+    name : the argument named in errors.
     """
+    w = check_weights(kind, weights, n, name=name)
     if kind == "voronoi":
         return np.ones(n), np.zeros(n)
     if kind == "power":
-        w = _check_weight_vector(weights, n, kind, positive=False)
         return np.ones(n), w * w
     if kind == "mw":
-        v = _check_weight_vector(weights, n, kind, positive=True)
-        return (v.min() / v) ** 2, np.zeros(n)
-    if kind == "general":
-        alpha = _check_weight_vector(weights, n, kind, positive=True)
-        return (alpha / alpha.max()) ** 2, np.zeros(n)
-    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        return (w.min() / w) ** 2, np.zeros(n)
+    return (w / w.max()) ** 2, np.zeros(n)  # "general"
 
 
 def owners_of_points(
@@ -257,12 +212,12 @@ class GridPartitioner:
         *,
         labels: bool = False,
     ) -> GridPartition:
-        """Partition for robots at ``positions`` ``(N, 2)`` (inside the domain).
+        """Partition for robots at ``positions`` ``(N, 2)`` (anywhere: `coverage_policies.kinds`).
 
         ``kind`` and ``weights`` as in `score_coefficients`; ``labels=True`` also returns the
         label image (costs a little more).
         """
-        p = check_positions(positions, self.domain)
+        p = check_positions(positions)
         a, b = score_coefficients(kind, p.shape[0], weights)
         return self.partition_scores(p, a, b, labels=labels)
 
@@ -529,9 +484,9 @@ def generalized_cost(
     densities : N per-robot densities phi_i, or None for the partitioner's density. With
         per-robot densities each phi_i is evaluated at the pixel centres of cell i.
     """
-    p = check_positions(positions, grid.domain)
+    p = check_positions(positions)
     n = p.shape[0]
-    a, b0 = score_coefficients("general", n, alpha)
+    a, b0 = score_coefficients("general", n, alpha, name="alpha")
     beta = np.asarray(beta, dtype=float)
     if beta.shape != (n,) or not np.all(np.isfinite(beta)) or np.any(beta <= 0):
         raise ValueError(f"beta must be finite and positive with shape ({n},)")

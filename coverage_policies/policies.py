@@ -41,14 +41,14 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.densities import SIGMA_READINGS, Density, as_density, paper_density
 from coverage_policies.domain import PAPER_RESOLUTION, Domain, check_resolution
+from coverage_policies.kinds import CellKind
 from coverage_policies.partitions import grid_partitioner
 
-FloatArray = NDArray[np.float64]
-CellKind = Literal["voronoi", "power", "mw"]
 Method = Literal["grid", "exact"]
 PowerWeights = Literal["speed", "scaled"]
 

@@ -60,7 +60,9 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from coverage_policies.partitions import PartitionKind, owners_of_points, score_coefficients
+from coverage_policies.array_types import FloatArray, IntArray
+from coverage_policies.kinds import PartitionKind
+from coverage_policies.partitions import owners_of_points, score_coefficients
 from robotarium_sim.constants import (
     ARENA,
     BASE_LENGTH,
@@ -74,8 +76,6 @@ from robotarium_sim.constants import (
 if TYPE_CHECKING:
     from robotarium_sim.safety import SafetyReport
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 #: Keys of `summarize`.
 SUMMARY_KEYS = ("count", "mean", "median", "p5", "p95", "min", "max")

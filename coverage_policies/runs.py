@@ -18,8 +18,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.policies import CoveragePolicy, CoverageSettings, PolicyStep, get_policy
 from robotarium_sim.constants import TIME_STEP
 
@@ -28,7 +29,6 @@ if TYPE_CHECKING:
 
     from robotarium_sim.safety import SafetyReport
 
-FloatArray = NDArray[np.float64]
 
 #: Convergence: every ||p_i - c_i|| below this, metres.
 DEFAULT_TOLERANCE = 0.005

@@ -8,8 +8,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.metrics import ResponseTimes, response_times
 from coverage_policies.policies import CoveragePolicy, CoverageSettings, PolicyStep
 from coverage_policies.runs import run_ideal, run_testbed
@@ -17,8 +18,6 @@ from coverage_policies.targets import sample_targets
 from robotarium_experiments.plan import Plan
 from robotarium_experiments.results import PolicyOutcome
 from robotarium_sim.safety import SafetyMonitor
-
-FloatArray = NDArray[np.float64]
 
 #: Size of each of the ``targets.sets_of_100`` sets (Table I).
 SET_SIZE = 100

@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from itertools import cycle, islice
 
 import numpy as np
-from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.densities import GaussianMixture, Uniform
 from coverage_policies.domain import Domain
 from coverage_policies.policies import (
@@ -39,8 +39,6 @@ from robotarium_experiments.scenario import (
 )
 from robotarium_sim.backends.kinematic import discs_overlapping
 from robotarium_sim.constants import ARENA, MAX_LINEAR_VELOCITY, TIME_STEP
-
-FloatArray = NDArray[np.float64]
 
 #: Streams of the scenario seed (``default_rng([seed, stream])``).
 POSES_STREAM = 0

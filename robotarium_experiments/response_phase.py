@@ -7,8 +7,8 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.response import run_response, summarize
 from robotarium_experiments.plan import (
     Plan,
@@ -20,8 +20,6 @@ from robotarium_experiments.plan import (
 )
 from robotarium_experiments.results import PolicyOutcome, ResponseRun
 from robotarium_experiments.scenario import TESTBED_BACKENDS
-
-FloatArray = NDArray[np.float64]
 
 
 def response_stations(plan: Plan, outcome: PolicyOutcome) -> FloatArray:

@@ -15,11 +15,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.metrics import ResponseTimes
 from coverage_policies.response import ResponseResult, summarize
 from coverage_policies.runs import RunResult
-
-FloatArray = NDArray[np.float64]
 
 SCHEMA_VERSION = 1
 

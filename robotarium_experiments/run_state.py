@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.response import DEFAULT_GIVE_UP, ResponseResult
 from robotarium_experiments.coverage_phase import TargetDraw
 from robotarium_experiments.outputs import atomic_write_json, atomic_write_npz, write_tables
@@ -24,8 +25,6 @@ from robotarium_experiments.plan import (
 from robotarium_experiments.results import SCHEMA_VERSION, PolicyOutcome, policy_entry
 from robotarium_experiments.scenario import DensitySpec
 from robotarium_sim.constants import MAX_LINEAR_VELOCITY
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(eq=False)

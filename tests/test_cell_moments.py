@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import importlib
 import math
 
 import numpy as np
 import pytest
 
-import coverage_policies.moments as moments_module
 from coverage_policies import (
     Domain,
     GridPartitioner,
@@ -79,7 +77,7 @@ def test_empty_cell_no_nan():
     [
         ("mw", None, "weights are required"),
         ("mw", V[:9], r"weights must have shape \(10,\)"),
-        ("mw", np.r_[V[:9], -0.1], "weights .* must be positive"),
+        ("mw", np.r_[V[:9], -0.1], "weights must be positive for kind .mw. \\(the speeds\\)"),
         ("mw", np.r_[V[:9], np.nan], "weights must be finite"),
         ("power", None, "weights are required"),
         ("power", np.ones(3), "weights must have shape"),
@@ -123,19 +121,6 @@ def test_repeated_calls_reuse_the_cached_partitioner():
     first = grid_partitioner(phi)
     cell_moments(p + 0.01, phi, kind="voronoi")
     assert grid_partitioner(phi) is first
-
-
-def test_exact_method_without_backend_raises(monkeypatch):
-    real = importlib.import_module
-
-    def no_exact(name, *args):
-        if name == "coverage_policies.exact":
-            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
-        return real(name, *args)
-
-    monkeypatch.setattr(moments_module.importlib, "import_module", no_exact)
-    with pytest.raises(NotImplementedError, match="method='exact'"):
-        cell_moments(positions(), PAPER, kind="mw", weights=V, method="exact")
 
 
 def test_exact_and_a_4000_by_2560_grid_agree_to_grid_accuracy():

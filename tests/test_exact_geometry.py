@@ -486,11 +486,11 @@ def test_bad_arguments_are_named() -> None:
     p = np.zeros((3, 2))
     with pytest.raises(ValueError, match=r"positions must have shape \(N, 2\)"):
         exact_cell_moments(np.zeros((2, 3)), 1.0, "voronoi")
-    with pytest.raises(ValueError, match="speeds must be positive"):
+    with pytest.raises(ValueError, match="weights must be positive for kind 'mw' \\(the speeds\\)"):
         exact_cell_moments(p, 1.0, "mw", [1.0, 0.0, 1.0])
-    with pytest.raises(ValueError, match=r"speeds must have shape \(3,\)"):
+    with pytest.raises(ValueError, match=r"weights must have shape \(3,\)"):
         exact_cell_moments(p, 1.0, "mw", [1.0, 2.0])
-    with pytest.raises(ValueError, match="speeds are required"):
+    with pytest.raises(ValueError, match="weights are required"):
         exact_cell_moments(p, 1.0, "mw")
     with pytest.raises(ValueError, match="kind must be one of"):
         exact_cell_moments(p, 1.0, "lloyd")

@@ -361,9 +361,9 @@ def test_time_distribution_figure_marks_mean_and_p95(
     ("kwargs", "message"),
     [
         ({"kind": "general"}, "kind must be one of"),
-        ({"kind": "mw"}, r"weights \(speeds, shape \(10,\)\) are required"),
+        ({"kind": "mw"}, r"weights are required for kind 'mw' \(the speeds, shape \(10,\)\)"),
         ({"kind": "mw", "weights": np.ones(3)}, r"weights must have shape \(10,\)"),
-        ({"kind": "mw", "weights": -np.ones(10)}, "speeds.*must be positive"),
+        ({"kind": "mw", "weights": -np.ones(10)}, r"weights must be positive .*\(the speeds\)"),
     ],
 )
 def test_partition_figure_errors(tmp_path: Path, paper: dict, kwargs: dict, message: str) -> None:

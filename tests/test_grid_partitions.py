@@ -270,10 +270,24 @@ def test_partition_validation_messages(paper_grid):
         paper_grid.partition(p, "mw", np.r_[v[:4], 0.0])
     with pytest.raises(ValueError, match="kind"):
         paper_grid.partition(p, "delaunay")
-    with pytest.raises(ValueError, match=r"positions\[2\]"):
-        paper_grid.partition(np.r_[p[:2], [[2.0, 0.0]], p[3:]], "voronoi")
+    with pytest.raises(ValueError, match=r"positions must be finite"):
+        paper_grid.partition(np.r_[p[:2], [[np.nan, 0.0]], p[3:]], "voronoi")
     with pytest.raises(ValueError, match="positions"):
         paper_grid.partition(p.T, "voronoi")
+
+
+def test_robots_outside_the_domain_get_the_brute_force_labels():
+    # A robot outside owns the part of the domain its score gives it, possibly none.
+    rng = np.random.default_rng(4)
+    domain = Domain()
+    grid = GridPartitioner(domain, PAPER, (80, 128))
+    for _ in range(5):
+        p = np.column_stack([rng.uniform(-2.5, 2.5, 6), rng.uniform(-1.8, 1.8, 6)])
+        v = rng.uniform(0.05, 0.15, 6)
+        for kind, w in (("voronoi", None), ("mw", v), ("power", 3.0 * v)):
+            labels = grid.partition(p, kind, w, labels=True).labels
+            expected = brute_force_labels(domain, (80, 128), p, kind, w)
+            np.testing.assert_array_equal(labels, expected)
 
 
 def test_score_coefficients_scaling():

@@ -5,12 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.exact import curves
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 #: Labels of the rectangle's edges in `CellBoundary.neighbor` (robots are labelled 0..N-1).
 EDGE_LEFT, EDGE_BOTTOM, EDGE_RIGHT, EDGE_TOP = -1, -2, -3, -4

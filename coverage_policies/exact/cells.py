@@ -35,11 +35,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.exact import curves
 from coverage_policies.exact.boundary import (
     EDGE_BOTTOM,
@@ -49,11 +49,8 @@ from coverage_policies.exact.boundary import (
     CellBoundary,
     empty_boundary,
 )
+from coverage_policies.kinds import CELL_KINDS, CellKind, check_positions, check_weights
 from robotarium_sim.constants import ARENA
-
-FloatArray = NDArray[np.float64]
-Kind = Literal["voronoi", "power", "mw"]
-KINDS = ("voronoi", "power", "mw")
 
 #: Robots closer than this (times the domain's diagonal) count as coincident.
 COINCIDENT_TOL = 1e-12
@@ -72,16 +69,6 @@ MIN_SQUARE = 1e-6
 CHUNK_ELEMENTS = 1_500_000
 
 
-def check_positions(positions: ArrayLike) -> FloatArray:
-    """Robot positions as a float ``(N, 2)`` array, N >= 1, finite."""
-    p = np.array(positions, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 2 or p.shape[0] == 0:
-        raise ValueError(f"positions must have shape (N, 2) with N >= 1, got {p.shape}")
-    if not np.all(np.isfinite(p)):
-        raise ValueError("positions must be finite")
-    return p
-
-
 def check_domain(domain: Iterable[float] | None) -> tuple[float, float, float, float]:
     """``(xmin, xmax, ymin, ymax)`` from a 4-sequence (or a ``Domain``); the arena if None."""
     values = ARENA if domain is None else tuple(float(v) for v in domain)
@@ -91,34 +78,6 @@ def check_domain(domain: Iterable[float] | None) -> tuple[float, float, float, f
     if not all(math.isfinite(v) for v in values) or not (xmin < xmax and ymin < ymax):
         raise ValueError(f"domain must be finite with xmin < xmax and ymin < ymax, got {values!r}")
     return xmin, xmax, ymin, ymax
-
-
-def check_weights(
-    kind: str, weights: ArrayLike | None, n: int, *, name: str | None = None
-) -> FloatArray:
-    """Per-robot weights for ``kind``: speeds (> 0) for "mw", w_i for "power", zeros for
-    "voronoi" (which ignores ``weights``). ``name`` is the argument named in errors (default
-    "speeds" for "mw", "weights" for "power")."""
-    if kind not in KINDS:
-        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
-    if kind == "voronoi":
-        return np.zeros(n)
-    natural = "speeds" if kind == "mw" else "weights"
-    name = natural if name is None else name
-    if weights is None:
-        what = name if name == natural else f"{name} ({natural}, shape ({n},))"
-        raise ValueError(f"{what} are required for kind {kind!r}")
-    w = np.array(weights, dtype=float)
-    if w.ndim == 0:
-        w = np.full(n, float(w))
-    if w.shape != (n,):
-        raise ValueError(f"{name} must have shape ({n},) to match positions, got {w.shape}")
-    if not np.all(np.isfinite(w)):
-        raise ValueError(f"{name} must be finite, got {w.tolist()}")
-    if kind == "mw" and np.any(w <= 0):
-        what = name if name == "speeds" else f"{name} (speeds)"
-        raise ValueError(f"{what} must be positive for kind 'mw', got {w.tolist()}")
-    return w
 
 
 def _dominated(p: FloatArray, strength: FloatArray, tol: float) -> NDArray[np.bool_]:
@@ -174,7 +133,7 @@ def _bisectors(
 
 def build_cells(
     positions: ArrayLike,
-    kind: Kind,
+    kind: CellKind,
     weights: ArrayLike | None = None,
     domain: Iterable[float] | None = None,
 ) -> list[CellBoundary]:
@@ -191,9 +150,9 @@ def build_cells(
     -------
     One `CellBoundary` per robot, in robot order (empty ones included).
     """
-    p = check_positions(positions)
-    w = check_weights(kind, weights, p.shape[0])
     dom = check_domain(domain)
+    p = check_positions(positions)
+    w = check_weights(kind, weights, p.shape[0], kinds=CELL_KINDS)
     diag = math.hypot(dom[1] - dom[0], dom[3] - dom[2])
     strength = w if kind == "mw" else w**2
     active = ~_dominated(p, strength, COINCIDENT_TOL * diag)

@@ -22,9 +22,8 @@ their left, as Green's theorem wants.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+from coverage_policies.array_types import FloatArray
 
 #: Relative size of a quadratic's discriminant under which two curves count as tangent: the
 #: two crossings merge into one, so that both curves are split at the same point. The sliver

@@ -14,8 +14,9 @@ from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.exact import curves
 from coverage_policies.exact.boundary import CellBoundary
 from coverage_policies.exact.integrate import (
@@ -27,9 +28,6 @@ from coverage_policies.exact.integrate import (
     as_mixture_or_value,
     integrate_cells,
 )
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 _X, _W = np.polynomial.legendre.leggauss(NODES)
 

@@ -24,10 +24,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.special import erfc
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.exact import curves
 from coverage_policies.exact.boundary import CellBoundary
-
-FloatArray = NDArray[np.float64]
 
 #: Gauss-Legendre nodes per sub-interval.
 NODES = 16

@@ -6,12 +6,12 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from coverage_policies.exact.cells import Kind, build_cells, check_positions, check_weights
+from coverage_policies.array_types import FloatArray
+from coverage_policies.exact.cells import build_cells
 from coverage_policies.exact.integrate import CellIntegrals, integrate_cells
-
-FloatArray = NDArray[np.float64]
+from coverage_policies.kinds import CELL_KINDS, CellKind, check_positions, check_weights
 
 #: A cell whose mass is below this fraction of the total counts as empty for its centroid.
 EMPTY_MASS = 1e-13
@@ -20,7 +20,7 @@ EMPTY_MASS = 1e-13
 def exact_cell_integrals(
     positions: ArrayLike,
     density: object,
-    kind: Kind,
+    kind: CellKind,
     weights: ArrayLike | None = None,
     domain: Iterable[float] | None = None,
 ) -> CellIntegrals:
@@ -59,7 +59,7 @@ def centroids(integrals: CellIntegrals, positions: ArrayLike) -> FloatArray:
 def exact_cell_moments(
     positions: ArrayLike,
     density: object,
-    kind: Kind,
+    kind: CellKind,
     weights: ArrayLike | None = None,
     domain: Iterable[float] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
@@ -74,7 +74,7 @@ def exact_cell_moments(
 def exact_cost(
     positions: ArrayLike,
     density: object,
-    kind: Kind,
+    kind: CellKind,
     weights: ArrayLike | None = None,
     domain: Iterable[float] | None = None,
 ) -> float:
@@ -85,7 +85,7 @@ def exact_cost(
     - ``"mw"``: temporal cost (8), ``H_v = sum_i int_{V_i} |q - p_i|^2 / v_i^2 phi``.
     """
     p = check_positions(positions)
-    w = check_weights(kind, weights, p.shape[0])
+    w = check_weights(kind, weights, p.shape[0], kinds=CELL_KINDS)
     integrals = exact_cell_integrals(p, density, kind, w, domain)
     if kind == "mw":
         return float(np.sum(integrals.second_moment / w**2))

@@ -13,14 +13,14 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.densities import Density, Uniform, as_density
 from coverage_policies.domain import Domain
-from coverage_policies.partitions import check_positions
+from coverage_policies.kinds import CELL_KINDS, check_kind, check_positions
 from robotarium_experiments.figures.canvas import new_figure, save_figure
 from robotarium_experiments.figures.drawing import (
     arena_axes,
     check_figure_weights,
-    check_kind,
     draw_density,
     draw_partition,
     legend_below,
@@ -31,7 +31,6 @@ from robotarium_experiments.figures.style import (
     DENSITY_LABEL,
     KIND_NAMES,
     OVER_DENSITY,
-    FloatArray,
 )
 
 # -- figures --------------------------------------------------------------------------------
@@ -56,7 +55,7 @@ def figure_partition(
     dom = Domain.from_any(domain)
     p = check_positions(positions)
     phi = as_density(density)
-    kind = check_kind(kind)
+    kind = check_kind(kind, CELL_KINDS)
     w = check_figure_weights(kind, weights, p.shape[0])
     fig = new_figure()
     ax = fig.add_subplot()

@@ -19,33 +19,24 @@ from matplotlib.patches import PathPatch, Rectangle
 from matplotlib.path import Path as MplPath
 from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.densities import Density
 from coverage_policies.domain import Domain
 from coverage_policies.exact import build_cells
-from coverage_policies.exact.cells import check_weights
+from coverage_policies.kinds import CELL_KINDS, check_weights
 from coverage_policies.partitions import GridPartitioner
 from robotarium_experiments.figures.style import (
     CELL_ALPHA,
     CLASS_MARKERS,
     DENSITY_CMAP,
     DENSITY_RESOLUTION,
-    EXACT_KINDS,
     FIGURE_RESOLUTION,
     KIND_NAMES,
     NUMBER_EFFECTS,
     OUTLINE_EFFECTS,
     OVER_DENSITY,
-    FloatArray,
-    IntArray,
     robot_colors,
 )
-
-
-def check_kind(kind: str) -> str:
-    """``kind`` if it is one of `EXACT_KINDS`, else ValueError."""
-    if kind not in EXACT_KINDS:
-        raise ValueError(f"kind must be one of {EXACT_KINDS}, got {kind!r}")
-    return kind
 
 
 def inside(positions: FloatArray, domain: Domain) -> FloatArray:
@@ -62,7 +53,7 @@ def check_figure_weights(kind: str, weights: ArrayLike | None, n: int) -> FloatA
     for "power"; ValueError naming what is wrong (the exact geometry's checks)."""
     if kind == "voronoi":
         return None
-    return check_weights(kind, weights, n, name="weights")
+    return check_weights(kind, weights, n, kinds=CELL_KINDS)
 
 
 # -- drawing blocks -------------------------------------------------------------------------

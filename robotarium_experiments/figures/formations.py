@@ -15,14 +15,14 @@ from matplotlib.colors import Normalize
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
-from coverage_policies.partitions import check_positions
+from coverage_policies.kinds import CELL_KINDS, check_kind, check_positions
 from robotarium_experiments.figures.canvas import new_figure, save_figure
 from robotarium_experiments.figures.drawing import (
     arena_axes,
     check_figure_weights,
-    check_kind,
     density_image,
     draw_density,
     draw_partition,
@@ -37,7 +37,6 @@ from robotarium_experiments.figures.style import (
     OVER_DENSITY,
     PATH_EFFECTS,
     POLICY_NAMES,
-    FloatArray,
     policy_color,
     policy_name,
     robot_colors,
@@ -133,7 +132,7 @@ def figure_formations(
     for name, positions in finals.items():
         p = check_positions(positions, name=f"finals[{name!r}]")
         kind, weights = cells[name]
-        kind = check_kind(kind)
+        kind = check_kind(kind, CELL_KINDS)
         checked.append((name, p, kind, check_figure_weights(kind, weights, p.shape[0])))
     n = checked[0][1].shape[0]
     paths = check_trajectories(trajectories, list(finals), n)

@@ -14,11 +14,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.ticker import MaxNLocator
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.response import ResponseResult
 from robotarium_experiments.figures.canvas import new_figure, save_figure
 from robotarium_experiments.figures.style import (
     CLASS_MARKERS,
-    FloatArray,
     policy_color,
     policy_name,
 )

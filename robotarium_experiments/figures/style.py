@@ -6,10 +6,8 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib import patheffects as pe
 from matplotlib.colors import to_rgba
-from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
+from coverage_policies.array_types import FloatArray
 
 #: Width x height of every figure, pixels.
 FIGURE_SIZE: tuple[int, int] = (1280, 800)
@@ -21,8 +19,6 @@ FIGURE_RESOLUTION: tuple[int, int] = (400, 640)
 DENSITY_RESOLUTION: tuple[int, int] = (200, 320)
 #: Opacity of the cell tints over the density.
 CELL_ALPHA = 0.32
-#: Partition kinds that have exact cell outlines.
-EXACT_KINDS: tuple[str, ...] = ("voronoi", "power", "mw")
 
 #: The paper's Fig. 5 colours: blue for low density, yellow for high (viridis).
 DENSITY_CMAP = colormaps["viridis"]

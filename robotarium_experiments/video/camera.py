@@ -32,12 +32,13 @@ from matplotlib import colormaps
 from numpy.typing import ArrayLike, NDArray
 from PIL import Image, ImageDraw
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
+from coverage_policies.kinds import CELL_KINDS, check_kind
 from coverage_policies.partitions import GridPartitioner
 from robotarium_experiments.figures import (
     check_figure_weights,
-    check_kind,
     density_image,
     exact_loops,
     inside,
@@ -71,7 +72,6 @@ from robotarium_sim.backends.pybullet_import import pybullet
 from robotarium_sim.constants import TIME_STEP, WHEEL_RADIUS
 from robotarium_sim.model import gritsbot_urdf
 
-FloatArray = NDArray[np.float64]
 Renderer = Literal["auto", "osmesa", "egl", "tiny"]
 #: The renderers a scene can use, and what may be asked for.
 RENDERERS: tuple[str, ...] = ("osmesa", "egl", "tiny")
@@ -719,7 +719,7 @@ def write_camera_video(
     phi = None if density is None else as_density(density)
     w = None
     if kind is not None:
-        kind = check_kind(kind)
+        kind = check_kind(kind, CELL_KINDS)
         w = check_figure_weights(kind, weights, n)
     indices = range(0, steps, every)
     with open_camera_scene(d, n, (width, height), renderer, density=phi) as scene:

@@ -18,12 +18,13 @@ import numpy as np
 from matplotlib.lines import Line2D
 from numpy.typing import ArrayLike, NDArray
 
+from coverage_policies.array_types import FloatArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
+from coverage_policies.kinds import CELL_KINDS, check_kind
 from robotarium_experiments.figures import (
     KIND_NAMES,
     check_figure_weights,
-    check_kind,
     new_figure,
     policy_color,
     policy_name,
@@ -40,8 +41,6 @@ from robotarium_experiments.video.topdown import (
     TopDownFrames,
 )
 from robotarium_sim.constants import TIME_STEP
-
-FloatArray = NDArray[np.float64]
 
 #: Size of each controller's panel, (width, height) pixels, and of the strip beneath.
 PANEL_SIZE: tuple[int, int] = (640, 420)
@@ -122,7 +121,7 @@ class CompareFrames:
                 raise ValueError(
                     f"runs[{name!r}].positions must have {n} robots like the first run"
                 )
-            kind = check_kind(run.kind)
+            kind = check_kind(run.kind, CELL_KINDS)
             weights = run.weights if not (kind == "mw" and run.weights is None) else speeds
             checked.append((name, p, h, kind, check_figure_weights(kind, weights, n)))
             self.lengths[name], self.costs[name] = last, costs

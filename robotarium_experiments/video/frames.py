@@ -16,6 +16,7 @@ from matplotlib.patches import Rectangle
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw, ImageFont
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.densities import Density
 from coverage_policies.domain import Domain
 from robotarium_experiments.figures import (
@@ -26,9 +27,6 @@ from robotarium_experiments.figures import (
     robot_colors,
 )
 from robotarium_sim.constants import ROBOT_DIAMETER
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 #: Frame size of the top-down videos (coverage and response), (width, height) pixels.
 TOPDOWN_SIZE: tuple[int, int] = (1280, 800)

@@ -26,11 +26,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray
 from robotarium_experiments.video.meshes import TriangleMesh, shape_mesh
 from robotarium_experiments.video.osmesa import OSMesaContext
 from robotarium_sim.backends.pybullet_import import pybullet
-
-FloatArray = NDArray[np.float64]
 
 #: Samples per pixel of the multisampled frame (llvmpipe offers 4).
 SAMPLES = 4

@@ -16,15 +16,13 @@ from matplotlib.colors import to_rgba
 from matplotlib.lines import Line2D
 from numpy.typing import NDArray
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
 from coverage_policies.response import ResponseResult
 from robotarium_experiments.video.checks import _check_int, _check_positive
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import TOPDOWN_SIZE, ArenaFrames, trail_indices
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 #: With ``window=None`` a response video shows the whole run when that makes at most this many
 #: frames (a minute at 30 fps); a longer run shows the highlighted event (from `HIGHLIGHT_LEAD`

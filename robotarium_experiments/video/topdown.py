@@ -13,14 +13,15 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from numpy.typing import ArrayLike, NDArray
 
+from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
+from coverage_policies.kinds import CELL_KINDS, check_kind
 from coverage_policies.partitions import GridPartitioner
 from robotarium_experiments.figures import (
     CELL_ALPHA,
     KIND_NAMES,
     check_figure_weights,
-    check_kind,
     exact_loops,
     inside,
 )
@@ -33,9 +34,6 @@ from robotarium_experiments.video.checks import (
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import TOPDOWN_SIZE, ArenaFrames
 from robotarium_sim.constants import TIME_STEP
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 #: Label grid of the top-down video's cells, (rows, cols): coarse, for speed.
 TOPDOWN_RESOLUTION: tuple[int, int] = (100, 160)
@@ -215,7 +213,7 @@ def write_topdown_video(
     v = np.asarray(speeds, dtype=float)
     if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
         raise ValueError(f"speeds must be finite and positive with shape ({n},), got {v!r}")
-    kind = check_kind(kind)
+    kind = check_kind(kind, CELL_KINDS)
     if kind == "mw" and weights is None:
         weights = v
     w = check_figure_weights(kind, weights, n)
