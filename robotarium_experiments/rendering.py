@@ -19,6 +19,7 @@ from robotarium_experiments.outputs import PUBLISHED_TABLE2
 from robotarium_experiments.plan import Plan
 from robotarium_experiments.progress import Progress
 from robotarium_experiments.results import PolicyOutcome
+from robotarium_experiments.results_schema import VideoEntry
 from robotarium_experiments.run_state import RunState
 
 
@@ -399,13 +400,13 @@ def render_videos(state: RunState, progress: Progress) -> None:
             progress.note(state.notes[-1])
         state.video_renderers[job.filename] = {"renderer": written.renderer, "gl": written.gl}
         state.videos.append(
-            {
-                "file": job.filename,
-                "policy": job.policy,
-                "frames": written.frames,
-                "view": written.view,
+            VideoEntry(
+                file=job.filename,
+                policy=job.policy,
+                frames=written.frames,
+                view=written.view,
+                renderer=written.renderer,
                 **written.details,
-                "renderer": written.renderer,
-            }
+            )
         )
         progress.note(f"video: {job.filename} ({written.frames} frames, {written.renderer})")

@@ -23,6 +23,19 @@ from robotarium_experiments.plan import (
     response_walls,
 )
 from robotarium_experiments.results import SCHEMA_VERSION, PolicyOutcome, policy_entry
+from robotarium_experiments.results_schema import (
+    BodySafeBarrier,
+    Densities,
+    DensityEntry,
+    Files,
+    PairedMeans,
+    ResponseSettings,
+    Results,
+    Robots,
+    SingleIntegratorBarrier,
+    TargetsEntry,
+    VideoEntry,
+)
 from robotarium_experiments.scenario import DensitySpec
 from robotarium_sim.constants import MAX_LINEAR_VELOCITY
 
@@ -37,7 +50,7 @@ class RunState:
     targets: TargetDraw | None = None
     scored: bool = False
     figures: list[str] = field(default_factory=list)
-    videos: list[dict[str, Any]] = field(default_factory=list)
+    videos: list[VideoEntry] = field(default_factory=list)
     #: Per video file: the renderer and, for OpenGL ones, the GL strings (provenance.json).
     video_renderers: dict[str, dict[str, Any]] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
@@ -73,85 +86,94 @@ class RunState:
 
 
 def build_results(state: RunState) -> dict[str, Any]:
-    """The results.json document of ``state`` (schema version `SCHEMA_VERSION`)."""
+    """The results.json document of ``state`` (`results_schema.Results`, schema version
+    `SCHEMA_VERSION`)."""
+    return results_model(state).document()
+
+
+def results_model(state: RunState) -> Results:
+    """``state`` as a `results_schema.Results`."""
     plan = state.plan
     sc = plan.scenario
-    settings = plan.settings
     sets_seed = sc.targets.seed
-    power = settings.power_weight_vector()
-    return {
-        "schema_version": SCHEMA_VERSION,
-        "scenario": sc.run_name,
-        "status": state.status,
-        "interrupted": state.status == "interrupted",
-        "phase": state.phase if state.status == "running" else None,
-        "stopped_during": state.stopped_during,
-        "error": state.error,
-        "backend": sc.backend.kind,
-        "paper_setting": plan.paper_setting,
-        "seed": sc.seed,
-        "dt": plan.dt,
-        "tolerance": sc.stop.tolerance,
-        "max_steps": sc.stop.max_steps,
-        "robots": {
-            "count": plan.number_of_robots,
-            "speeds": plan.speeds.tolist(),
-            "gains": plan.gains.tolist(),
-            "power_weights": power.tolist(),
-            "initial_poses": plan.initial_poses.T.tolist(),
-        },
-        "density": {
-            "policies": density_entry(sc.density),
-            "targets": density_entry(sc.targets.density or sc.density),
-        },
-        "targets": {
-            "counts": list(sc.targets.counts),
-            "sets_of_100": sc.targets.sets_of_100,
-            "seed": sets_seed,
-            "rng": (
+    return Results(
+        schema_version=SCHEMA_VERSION,
+        scenario=sc.run_name,
+        status=state.status,
+        interrupted=state.status == "interrupted",
+        phase=state.phase if state.status == "running" else None,
+        stopped_during=state.stopped_during,
+        error=state.error,
+        backend=sc.backend.kind,
+        paper_setting=plan.paper_setting,
+        seed=sc.seed,
+        dt=plan.dt,
+        tolerance=sc.stop.tolerance,
+        max_steps=sc.stop.max_steps,
+        robots=Robots(
+            count=plan.number_of_robots,
+            speeds=plan.speeds.tolist(),
+            gains=plan.gains.tolist(),
+            power_weights=plan.settings.power_weight_vector().tolist(),
+            initial_poses=plan.initial_poses.T.tolist(),
+        ),
+        density=Densities(
+            policies=density_entry(sc.density),
+            targets=density_entry(sc.targets.density or sc.density),
+        ),
+        targets=TargetsEntry(
+            counts=list(sc.targets.counts),
+            sets_of_100=sc.targets.sets_of_100,
+            seed=sets_seed,
+            rng=(
                 f"numpy.random.default_rng({sets_seed})"
                 if sets_seed is not None
                 else f"numpy.random.default_rng([{sc.seed}, 1])"
             ),
-            "file": "targets.npz" if state.written_targets else None,
-        },
-        "response": response_settings(state),
-        "policies": {
+            file="targets.npz" if state.written_targets else None,
+        ),
+        response=response_settings(state),
+        policies={
             name: policy_entry(
                 o, plan.speeds, sc.outputs.cost_history_points, response=sc.response is not None
             )
             for name, o in state.outcomes.items()
         },
-        "figures": list(state.figures),
-        "videos": list(state.videos),
-        "files": {
-            "scenario": "scenario.yaml",
-            "provenance": "provenance.json",
-            "trajectories": "trajectories.npz" if state.written_trajectories else None,
-            "targets": "targets.npz" if state.written_targets else None,
-            "response": "response.npz" if state.written_response else None,
-            "tables": (
+        figures=list(state.figures),
+        videos=list(state.videos),
+        files=Files(
+            scenario="scenario.yaml",
+            provenance="provenance.json",
+            trajectories="trajectories.npz" if state.written_trajectories else None,
+            targets="targets.npz" if state.written_targets else None,
+            response="response.npz" if state.written_response else None,
+            tables=(
                 ["tables.md", "table1.csv", "table2.csv"]
                 + (["response.csv"] if sc.response is not None else [])
                 if state.written_tables
                 else []
             ),
-        },
-        "warnings": list(plan.warnings) + list(state.warnings),
-        "notes": list(state.notes) + list(state.failures),
-    }
+        ),
+        warnings=list(plan.warnings) + list(state.warnings),
+        notes=list(state.notes) + list(state.failures),
+    )
 
 
-def density_entry(spec: DensitySpec) -> dict[str, Any]:
+def density_entry(spec: DensitySpec) -> DensityEntry:
     """results.json's description of a density: its kind, the Sigma reading of (23), and the
     mixture's parameters where it has them."""
-    out: dict[str, Any] = {"kind": spec.kind, "sigma_reading": spec.reading}
     if spec.kind == "gaussian_mixture":
-        out.update(weights=spec.weights, means=spec.means, covariances=spec.covariances)
-    return out
+        return DensityEntry(
+            kind=spec.kind,
+            sigma_reading=spec.reading,
+            weights=spec.weights,
+            means=spec.means,
+            covariances=spec.covariances,
+        )
+    return DensityEntry(kind=spec.kind, sigma_reading=spec.reading)
 
 
-def response_settings(state: RunState) -> dict[str, Any] | None:
+def response_settings(state: RunState) -> ResponseSettings | None:
     """The top-level ``"response"`` object of results.json: the settings the response runs
     used (None without a ``response`` section)."""
     sc = state.plan.scenario
@@ -161,50 +183,51 @@ def response_settings(state: RunState) -> dict[str, Any] | None:
     region = response_region(sc)
     b = sc.barrier
     rng = f"[{sc.seed}, 2]" if spec.seed is None else str(spec.seed)
-    return {
-        "modes": list(spec.modes),
-        "events": spec.events,
-        "stream_events": spec.stream_events,
-        "rate": spec.rate,
-        "rule": spec.rule,
-        "capture_radius": spec.capture_radius,
-        "dwell": spec.dwell,
-        "wall_margin": spec.wall_margin,
-        "region": None if region is None else list(region.as_tuple()),
-        "walls": list(response_walls(sc)),
-        "backend": spec.backend,
-        "backend_options": response_backend_options(sc),
-        "barrier": (
-            {
-                "kind": "unicycle_with_boundary",
-                "gain": b.resolved_gain,
-                "safety_radius": response_safety_radius(sc),
-                "projection_distance": b.projection_distance,
-                "magnitude_limit": MAX_LINEAR_VELOCITY,
-            }
-            if b.kind == "si_with_boundary"
-            else {
-                "kind": "body_safe",
-                "gain": b.resolved_gain,
-                "projection_distance": b.projection_distance,
-                **(b.body_safe_options() or {}),
-            }
-        ),
-        "give_up": list(DEFAULT_GIVE_UP),
-        "seed": spec.seed,
-        "rng": f"numpy.random.default_rng({rng}).spawn(2): single, stream",
-        "max_time": spec.max_time,
-        "paired": paired_response(state),
-        "file": "response.npz" if state.written_response else None,
-    }
+    barrier: SingleIntegratorBarrier | BodySafeBarrier
+    if b.kind == "si_with_boundary":
+        barrier = SingleIntegratorBarrier(
+            kind="unicycle_with_boundary",
+            gain=b.resolved_gain,
+            safety_radius=response_safety_radius(sc),
+            projection_distance=b.projection_distance,
+            magnitude_limit=MAX_LINEAR_VELOCITY,
+        )
+    else:
+        barrier = BodySafeBarrier(
+            kind="body_safe",
+            gain=b.resolved_gain,
+            projection_distance=b.projection_distance,
+            **(b.body_safe_options() or {}),
+        )
+    return ResponseSettings(
+        modes=list(spec.modes),
+        events=spec.events,
+        stream_events=spec.stream_events,
+        rate=spec.rate,
+        rule=spec.rule,
+        capture_radius=spec.capture_radius,
+        dwell=spec.dwell,
+        wall_margin=spec.wall_margin,
+        region=None if region is None else list(region.as_tuple()),
+        walls=list(response_walls(sc)),
+        backend=spec.backend,
+        backend_options=response_backend_options(sc),
+        barrier=barrier,
+        give_up=list(DEFAULT_GIVE_UP),
+        seed=spec.seed,
+        rng=f"numpy.random.default_rng({rng}).spawn(2): single, stream",
+        max_time=spec.max_time,
+        paired=paired_response(state),
+        file="response.npz" if state.written_response else None,
+    )
 
 
-def paired_response(state: RunState) -> dict[str, Any]:
+def paired_response(state: RunState) -> dict[str, PairedMeans]:
     """Per mode, the means over the events that every policy run in that mode captured (an
     event any of them abandoned is left out for all, so the means compare the same events):
-    ``{"policies", "events", "of", "predicted_mean", "measured_mean", "total_mean"}``, the
-    means by policy (null when no event is common)."""
-    out: dict[str, Any] = {}
+    the policies, ``events`` common of ``of``, and the means by policy (null when no event is
+    common)."""
+    out: dict[str, PairedMeans] = {}
     for mode, runs in state.responses_by_mode().items():
         common = np.all([r.captured for r in runs.values()], axis=0)
         k = int(common.sum())
@@ -212,14 +235,14 @@ def paired_response(state: RunState) -> dict[str, Any]:
         def mean(values: FloatArray, keep: NDArray[np.bool_] = common, k: int = k) -> Any:
             return float(values[keep].mean()) if k else None
 
-        out[mode] = {
-            "policies": list(runs),
-            "events": k,
-            "of": int(common.size),
-            "predicted_mean": {n: mean(r.predicted) for n, r in runs.items()},
-            "measured_mean": {n: mean(r.measured) for n, r in runs.items()},
-            "total_mean": {n: mean(r.waiting + r.measured) for n, r in runs.items()},
-        }
+        out[mode] = PairedMeans(
+            policies=list(runs),
+            events=k,
+            of=int(common.size),
+            predicted_mean={n: mean(r.predicted) for n, r in runs.items()},
+            measured_mean={n: mean(r.measured) for n, r in runs.items()},
+            total_mean={n: mean(r.waiting + r.measured) for n, r in runs.items()},
+        )
     return out
 
 

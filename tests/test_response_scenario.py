@@ -454,9 +454,11 @@ def test_no_response_section_no_response_phase(tmp_path: Path) -> None:
     prov = json.loads((tmp_path / "provenance.json").read_text())
     assert not any(p.startswith("response") for p in prov["phases_s"])
     assert report.status == "complete"
-    # A results file of before the response runs (no top-level key) still conforms.
+    # Schema version 2 writes the key; a version-1 file of before the response runs (no
+    # top-level key) still conforms.
     del results["response"]
-    assert check_results(results) == []
+    assert check_results(results) == ["response: missing"]
+    assert check_results({**results, "schema_version": 1}) == []
 
 
 def test_interrupt_in_the_response_phase_keeps_what_finished(
@@ -501,15 +503,24 @@ def test_check_results_finds_response_problems(tiny_run) -> None:
     bad = json.loads(json.dumps(good))
     del bad["policies"]["lloyd"]["response"]["single"]["measured"]["mean"]
     bad["policies"]["lloyd"]["response"]["stream"]["captured"] = 0.5
+    bad["policies"]["power"]["response"]["single"]["safety"] = None
+    bad["response"]["barrier"]["kind"] = "cbf"
+    assert check_results(bad) == [
+        "response.barrier: Input tag 'cbf' found using 'kind' does not match any of the "
+        "expected tags: 'unicycle_with_boundary', 'body_safe'",
+        "policies.lloyd.response.single.measured.mean: missing",
+        "policies.lloyd.response.stream.captured: Input should be a valid integer",
+        "policies.power.response.single.safety: Input should be a valid dictionary or "
+        "instance of Safety",
+    ]
+    bad = json.loads(json.dumps(good))
+    bad["policies"]["lloyd"]["response"]["stream"]["captured"] += 1
     del bad["policies"]["temporal"]["response"]["stream"]
     bad["policies"]["power"]["response"]["single"]["ratio"]["median"] = None
-    bad["policies"]["power"]["response"]["single"]["safety"] = None
     assert check_results(bad) == [
-        "policies.lloyd.response.single.measured.mean: missing",
-        "policies.lloyd.response.stream.captured: must be an integer >= 0",
+        "policies.lloyd.response.stream: needs captured + abandoned + unserved == events",
         "policies.temporal.response: missing modes ['stream']",
         "policies.power.response.single.ratio.median: null only when count is 0",
-        "policies.power.response.single.safety: must be an object",
     ]
     other = json.loads(json.dumps(good))
     other["response"] = None
@@ -518,4 +529,4 @@ def test_check_results_finds_response_problems(tiny_run) -> None:
     )
     other = json.loads(json.dumps(good))
     other["response"]["modes"] = ["burst"]
-    assert "response.modes: must be a non-empty list of 'single' / 'stream'" in check_results(other)
+    assert check_results(other) == ["response.modes[0]: Input should be 'single' or 'stream'"]

@@ -25,9 +25,13 @@ from robotarium_experiments.outputs import (
     table2_rows,
 )
 from robotarium_experiments.plan import Plan, build_plan
-from robotarium_experiments.results import check_results, subsample_indices
+from robotarium_experiments.results import SCHEMA_VERSION, check_results, subsample_indices
+from robotarium_experiments.results_check import parse_results, upgrade_results
+from robotarium_experiments.results_schema import Results, Safety
+from robotarium_experiments.run_directory import inspect_run, listed_files
 from robotarium_experiments.runner import EXIT_INTERRUPTED, execute
 from robotarium_experiments.scenario import validate_data
+from robotarium_sim.safety import SafetyReport
 
 SMALL = {
     "name": "small",
@@ -156,19 +160,79 @@ def test_small_run_writes_a_conforming_results_file(small_run) -> None:
         "targets.npz",
         "trajectories.npz",
     ]
-    # Broken copies fail the checker.
+    # Broken copies fail the checker: first the structure (the models), in document order.
     bad = json.loads(json.dumps(data))
     bad["policies"]["lloyd"]["safety"]["collisions"] = 0.5
-    del bad["policies"]["power"]["targets"]["500"]
-    bad["policies"]["temporal"]["final_poses"] = [[0, 0]] * 4
+    bad["policies"]["lloyd"]["safety"]["boundary_violations"] = -1
+    bad["policies"]["lloyd"]["safety"]["ok"] = 1
+    bad["policies"]["power"]["converged"] = "yes"
+    bad["policies"]["power"]["extra"] = 1
+    del bad["policies"]["temporal"]["cost"]
     assert data["density"]["policies"] == {"kind": "paper", "sigma_reading": "covariance"}
     bad["density"]["targets"]["sigma_reading"] = "variance"
     assert check_results(bad) == [
+        "density.targets.sigma_reading: Input should be 'covariance' or 'standard_deviation'",
+        "policies.lloyd.safety.boundary_violations: Input should be greater than or equal to 0",
+        "policies.lloyd.safety.collisions: Input should be a valid integer",
+        "policies.lloyd.safety.ok: Input should be a valid boolean",
+        "policies.temporal.cost: missing",
+        "policies.power.converged: Input should be a valid boolean",
+        "policies.power.extra: not a key of schema version 2",
+    ]
+    # Then what the models cannot say alone.
+    bad = json.loads(json.dumps(data))
+    del bad["policies"]["power"]["targets"]["500"]
+    bad["policies"]["temporal"]["final_poses"] = [[0, 0]] * 4
+    bad["policies"]["lloyd"]["targets"]["200"]["owner"]["median"] = 1e3
+    bad["density"]["targets"]["sigma_reading"] = None
+    bad["interrupted"] = True
+    assert check_results(bad) == [
+        "interrupted: must be true exactly when status is 'interrupted'",
         "density.targets.sigma_reading: not a reading of its kind",
-        "policies.lloyd.safety.collisions: must be an integer >= 0",
+        "policies.lloyd.targets.200.owner: needs median <= p95 <= worst",
         "policies.temporal.final_poses: must be 4 x 3 numbers",
         "policies.power.targets: missing counts ['500']",
     ]
+
+
+def test_the_document_is_the_schema_models_dump(small_run) -> None:
+    _, d, _ = small_run
+    data = json.loads((d / "results.json").read_text())
+    assert data["schema_version"] == SCHEMA_VERSION == 2
+    assert Results.model_validate(data).document() == data
+    # Every field of the testbed's safety report is in the schema, and nothing else.
+    assert set(Safety.model_fields) == {*SafetyReport.__dataclass_fields__, "ok", "checked_by"}
+
+
+def test_a_version_1_file_is_read_as_version_2(small_run, tmp_path: Path) -> None:
+    _, d, _ = small_run
+    data = json.loads((d / "results.json").read_text())
+    # Version 1 as written before the marker, the Sigma readings and response runs.
+    v1 = {k: v for k, v in data.items() if k not in ("phase", "density", "response")}
+    v1["schema_version"] = 1
+    assert check_results(v1) == []
+    parsed = parse_results(v1)
+    assert parsed.schema_version == 2 and parsed.response is None and parsed.phase is None
+    assert parsed.density.targets.model_dump() == {
+        "kind": "paper",
+        "sigma_reading": "covariance",
+        "weights": None,
+        "means": None,
+        "covariances": None,
+    }
+    assert upgrade_results(data) == data
+    assert check_results({**data, "schema_version": 3}) == [
+        "schema_version: must be one of [1, 2], got 3"
+    ]
+    broken = json.loads(json.dumps(v1))
+    broken["policies"]["lloyd"]["steps"] = -1
+    with pytest.raises(ValueError, match=r"(?s)does not conform:\npolicies.lloyd.steps: "):
+        parse_results(broken)
+    # robotarium-sim check reads either version.
+    (tmp_path / "results.json").write_text(json.dumps(v1))
+    for name in listed_files(v1):
+        (tmp_path / name).write_bytes(b"")
+    assert inspect_run(tmp_path).complete
 
 
 def test_reported_times_equal_a_recomputation(small_run) -> None:
