@@ -150,9 +150,9 @@ def build_cells(
     -------
     One `CellBoundary` per robot, in robot order (empty ones included).
     """
-    dom = check_domain(domain)
     p = check_positions(positions)
     w = check_weights(kind, weights, p.shape[0], kinds=CELL_KINDS)
+    dom = check_domain(domain)
     diag = math.hypot(dom[1] - dom[0], dom[3] - dom[2])
     strength = w if kind == "mw" else w**2
     active = ~_dominated(p, strength, COINCIDENT_TOL * diag)
