@@ -142,15 +142,16 @@ class Robotarium:
         self._backend: Backend = create_backend(backend, poses, robot=self.robot, **options)
         self._closed = False
         self.poses = self._backend.poses()
+        model = sensor_models.sensor_model(sensor_model)
         self._sensors = SensorSuite(
             self._backend,
             robot=self.robot,
-            model=sensor_models.sensor_model(sensor_model),
+            model=model,
             poses=self.poses,
             use_distance_sensors=use_distance_sensors,
             obstacles=obstacles,
             solid_obstacles=solid_obstacles,
-            rng=noise_generator(seed),
+            rng=noise_generator(seed, model),
         )
         # v1.0.0's sensor constants, which its scripts read (r.encoder_counts_per_revolution).
         self.__dict__.update(v1_attributes(self._sensors, obstacles))

@@ -247,3 +247,49 @@ def test_a_stuck_robot_detours_to_a_waypoint_near_it() -> None:
     np.testing.assert_array_equal(calls[0], waypoint)
     np.testing.assert_array_equal(dxu[:, 0], [0.15, 0.0])
     assert breaker.detouring.tolist() == [False, False]
+
+
+def test_without_a_seed_the_sensors_draw_the_references_global_stream() -> None:
+    """V2 draws its sensor noise from np.random at every step, in this order: encoders
+    randn(2, N), accelerometer, gyro and magnetometer randn(3, N) each, orientation randn(N)
+    (and, with distance sensors, the readings first). A robot at rest, seeded: the readings
+    are those numbers, so a script's own np.random draws see the reference's stream."""
+    from robotarium_sim.sensors import parameters as p
+
+    r = Robotarium(
+        number_of_robots=2,
+        initial_conditions=np.array([[0.0, 0.5], [0.0, 0.0], [0.0, math.pi / 2]]),
+        skip_initialization=True,
+        backend="euler",
+        sim_in_real_time=False,
+    )
+    np.random.seed(7)  # noqa: NPY002 - the reference's global state is the point
+    r.get_poses()
+    r.set_velocities(np.arange(2), np.zeros((2, 2)))
+    r.step()
+    after = np.random.random_sample()  # noqa: NPY002
+    np.random.seed(7)  # noqa: NPY002
+    z_encoders = np.random.randn(2, 2)  # noqa: NPY002
+    z_accel, z_gyro, z_magnet = (np.random.randn(3, 2) for _ in range(3))  # noqa: NPY002
+    z_orientation = np.random.randn(2)  # noqa: NPY002
+    assert after == np.random.random_sample()  # noqa: NPY002 - no other draw was made
+    np.testing.assert_array_equal(r.get_encoders(), np.round(p.ENCODER_NOISE_STD * z_encoders))
+    gravity = np.array([[0.0], [0.0], [-9.81]])
+    stds = p.ACCELEROMETER_NOISE_STDS[:, None]
+    np.testing.assert_allclose(r.get_accelerations(), gravity + stds * z_accel, atol=1e-12)
+    np.testing.assert_allclose(r.get_gyros(), p.GYRO_NOISE_STDS[:, None] * z_gyro, atol=1e-12)
+    field = np.array([[p.MAGNETOMETER_XY_AVG, 0.0], [0.0, -p.MAGNETOMETER_XY_AVG]])
+    field = np.vstack((field, [p.MAGNETOMETER_Z_AVG] * 2))
+    expected = field + p.MAGNETOMETER_NOISE_STDS[:, None] * z_magnet
+    np.testing.assert_allclose(r.get_magnetic_fields(), expected, atol=1e-9)
+    degrees = np.mod(np.array([0.0, 90.0]) + p.ORIENTATION_NOISE_STD * z_orientation, 360.0)
+    np.testing.assert_allclose(r.get_orientations(), degrees, atol=1e-9)
+    # With a seed, the sensors keep a Generator of their own and leave np.random alone.
+    seeded = Robotarium(number_of_robots=1, skip_initialization=True, seed=3, backend="euler")
+    np.random.seed(7)  # noqa: NPY002
+    seeded.get_poses()
+    seeded.set_velocities(np.arange(1), np.zeros((2, 1)))
+    seeded.step()
+    untouched = np.random.random_sample()  # noqa: NPY002
+    np.random.seed(7)  # noqa: NPY002
+    assert np.random.random_sample() == untouched  # noqa: NPY002

@@ -9,6 +9,7 @@ from robotarium_sim.robots import RobotSpec
 from robotarium_sim.sensors import parameters as p
 from robotarium_sim.sensors.models import SensorModel
 from robotarium_sim.sensors.noise import (
+    NoiseSource,
     single_draw_distance_readings,
     two_draw_distance_readings,
 )
@@ -77,7 +78,7 @@ class DistanceSensors:
         backend: Backend,
         motion: BodyMotion,
         poses: np.ndarray,
-        rng: np.random.Generator,
+        rng: NoiseSource,
     ) -> tuple[np.ndarray, np.ndarray]:
         """One reading of every sensor.
 

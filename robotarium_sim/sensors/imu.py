@@ -6,7 +6,7 @@ import numpy as np
 
 from robotarium_sim.backends.base import BodyMotion
 from robotarium_sim.sensors import parameters as p
-from robotarium_sim.sensors.noise import axis_noise
+from robotarium_sim.sensors.noise import NoiseSource, axis_noise
 
 #: The testbed's magnetic field in the world frame (x is magnetic north), uT.
 _FIELD = np.array([p.MAGNETOMETER_XY_AVG, 0.0, p.MAGNETOMETER_Z_AVG])
@@ -61,7 +61,7 @@ class InertialSensors:
             (wy * lz - wz * ly, wz * lx - wx * lz, wx * ly - wy * lx)
         )
 
-    def update(self, motion: BodyMotion, yaw: np.ndarray, rng: np.random.Generator) -> None:
+    def update(self, motion: BodyMotion, yaw: np.ndarray, rng: NoiseSource) -> None:
         """Read all IMU sensors after a step; ``yaw`` ``(N,)`` is the robots' heading now."""
         n = self.number_of_robots
         velocity = self.imu_velocity(motion)

@@ -40,6 +40,12 @@ class SensorModel:
     magnetometer : bool
         False reproduces v1.0.0, whose magnetometer readings stay zero (its simulation
         computes them and drops the result).
+    global_stream : bool
+        Without a seed, draw the noise from numpy's global state in the release's order, as
+        V2 does at every step (distance readings, then encoders, accelerometer, gyro,
+        magnetometer, orientation): a script's own ``np.random`` draws then see the
+        reference's stream. v1.0.0 also draws from the global state, with other calls; that
+        order is not reproduced, so v1 keeps a Generator of its own.
     """
 
     name: str
@@ -49,6 +55,7 @@ class SensorModel:
     initial_distance: float
     endpoints_from_pose: bool
     magnetometer: bool
+    global_stream: bool = False
 
 
 #: The presets by release.
@@ -61,6 +68,7 @@ SENSOR_MODELS: dict[str, SensorModel] = {
         initial_distance=-1.0,
         endpoints_from_pose=False,
         magnetometer=False,
+        global_stream=False,
     ),
     "v2": SensorModel(
         name="v2",
@@ -70,6 +78,7 @@ SENSOR_MODELS: dict[str, SensorModel] = {
         initial_distance=math.nan,
         endpoints_from_pose=True,
         magnetometer=True,
+        global_stream=True,
     ),
 }
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from robotarium_sim.sensors import parameters as p
-from robotarium_sim.sensors.noise import encoder_increments
+from robotarium_sim.sensors.noise import NoiseSource, encoder_increments
 
 
 class WheelEncoders:
@@ -27,7 +27,7 @@ class WheelEncoders:
         self._previous = np.array(initial_angles, dtype=float)
         self._counts = np.zeros_like(self._previous)
 
-    def update(self, angles: np.ndarray, rng: np.random.Generator) -> None:
+    def update(self, angles: np.ndarray, rng: NoiseSource) -> None:
         """Count one step's rotation; ``angles`` ``(2, N)`` are the wheel angles now."""
         turned = (angles - self._previous) * p.COUNTS_PER_RADIAN
         self._previous = np.array(angles, dtype=float)

@@ -10,16 +10,22 @@ from robotarium_sim.sensors import parameters as p
 from robotarium_sim.sensors.distance import DistanceSensors
 from robotarium_sim.sensors.imu import InertialSensors
 from robotarium_sim.sensors.models import SensorModel
+from robotarium_sim.sensors.noise import GlobalNumpyNoise, NoiseSource
 from robotarium_sim.sensors.obstacles import obstacle_segments
 from robotarium_sim.sensors.odometry import WheelEncoders
 
 
-def noise_generator(seed: int | np.random.Generator | None) -> np.random.Generator:
-    """The sensors' own Generator, derived from a simulator's ``seed``.
+def noise_generator(
+    seed: int | np.random.Generator | None, model: SensorModel | None = None
+) -> NoiseSource:
+    """The sensors' source of noise, derived from a simulator's ``seed``.
 
-    An integer gives a stream independent of the one the same integer gives the initial
-    placement; a Generator gives a child seeded from it; None gives fresh entropy.
+    An integer gives a Generator independent of the one the same integer gives the initial
+    placement; a Generator gives a child seeded from it. None: numpy's global state where the
+    release draws from it (``model.global_stream``, V2), else fresh entropy.
     """
+    if seed is None and model is not None and model.global_stream:
+        return GlobalNumpyNoise()
     if isinstance(seed, np.random.Generator):
         return np.random.default_rng(seed.integers(0, 2**63 - 1))
     return np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
@@ -46,8 +52,8 @@ class SensorSuite:
     solid_obstacles : bool
         Whether robots collide with the obstacles (where the backend simulates contact);
         the reference's obstacles are seen by the sensors only.
-    rng : numpy.random.Generator
-        Source of all the sensors' noise.
+    rng : NoiseSource
+        Source of all the sensors' noise (:func:`noise_generator`).
     """
 
     def __init__(
@@ -60,7 +66,7 @@ class SensorSuite:
         use_distance_sensors: bool,
         obstacles: np.ndarray | None,
         solid_obstacles: bool = False,
-        rng: np.random.Generator,
+        rng: NoiseSource,
     ) -> None:
         if not isinstance(use_distance_sensors, (bool, np.bool_)):
             raise TypeError(
@@ -83,12 +89,13 @@ class SensorSuite:
     def update(self, poses: np.ndarray) -> None:
         """Read every sensor after a step; ``poses`` ``(3, N)`` are the backend's poses now."""
         motion = self.backend.body_motion()
-        self.encoders.update(self.backend.wheel_angles(), self.rng)
-        self.imu.update(motion, poses[2], self.rng)
+        # The reference's order of draws: distance readings, encoders, then the IMU.
         if self.distance_sensors is not None:
             self.distances, self._endpoints = self.distance_sensors.read(
                 self.backend, motion, poses, self.rng
             )
+        self.encoders.update(self.backend.wheel_angles(), self.rng)
+        self.imu.update(motion, poses[2], self.rng)
         if len(self.segments):
             touching = self.backend.obstacle_contacts()
             self._contact_steps[np.unique(touching[:, 0])] += 1
