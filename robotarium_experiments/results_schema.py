@@ -162,6 +162,7 @@ class Safety(Entry):
     worst_robot_collision_events: Count
     diameter_collisions: Count
     robot_violation_seconds: list[NonNegative]
+    starting_violations: Count = 0  # new in version 2; version-1 files had no such check
     ok: bool
     checked_by: Literal["testbed", "log"]
 

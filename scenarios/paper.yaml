@@ -1,7 +1,10 @@
 # The paper's experiment (Section IV): ten GRITSbots with speed ratios r, the three coverage
 # controllers from the same seeded start on the PyBullet testbed under the single-integrator
 # barrier certificate with the arena boundary, scored on targets drawn from density (23).
-# Speeds as printed: v_i = 0.15 r_i / max r = 0.05, 0.10, 0.15 m/s.
+# Speeds as printed: v_i = 0.15 r_i / max r = 0.05, 0.10, 0.15 m/s. Sigma = 0.3 I of (23) read
+# as a standard deviation of 0.3 m (Sigma = 0.09 I): of the readings tried over 50 starts on
+# the testbed, the one whose times match Table II (README, "The paper reproduction");
+# paper_printed_sigma.yaml reads it as printed, a covariance.
 name: paper
 description: >-
   Kim et al., coverage control with different maximum speeds: Lloyd, temporal-cost and
@@ -22,6 +25,7 @@ domain: {xmin: -1.6, xmax: 1.6, ymin: -1.0, ymax: 1.0}
 
 density:
   kind: paper            # (23): Gaussians at (0.8, 0.8), (-0.8, -0.8), Sigma = 0.3 I
+  sigma_reading: standard_deviation
 
 partition:
   method: grid

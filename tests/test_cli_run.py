@@ -35,6 +35,7 @@ SMALL_WITH_FIGURES = SMALL[:6] + SMALL[8:]
 #: Per scenario: the backend for its small variant and any further overrides.
 VARIANTS = {
     "paper": ["--set", "backend.kind=kinematic"],
+    "paper_printed_sigma": ["--set", "backend.kind=kinematic"],
     "two_robots": ["--set", "backend.kind=kinematic"],
     "uniform": ["--set", "backend.kind=kinematic"],
     "fifty_robots": ["--set", "backend.kind=kinematic", "--set", "robots.count=12"],

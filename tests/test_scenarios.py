@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.distance import pdist
 
 from coverage_policies.densities import GaussianMixture, Uniform
-from coverage_policies.policies import PAPER_DENSITY
+from coverage_policies.policies import PAPER_DENSITIES, PAPER_DENSITY
 from robotarium_experiments.plan import build_plan, resolve_speeds
 from robotarium_experiments.scenario import (
     Scenario,
@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = sorted(
     p for p in (REPO / "scenarios").glob("*.yaml") if not p.name.startswith("sweep_")
 )
-BUNDLED = {"paper", "two_robots", "uniform", "fifty_robots"}
+BUNDLED = {"paper", "paper_printed_sigma", "two_robots", "uniform", "fifty_robots"}
 
 
 def problems_of(data: object) -> list[str]:
@@ -69,7 +69,12 @@ def test_paper_yaml_is_the_papers_experiment() -> None:
     r = np.array([2, 3, 1, 1, 2, 2, 3, 2, 2, 3], dtype=float)
     np.testing.assert_allclose(plan.speeds, 0.15 * r / 3, rtol=1e-15)
     np.testing.assert_allclose(plan.gains, r / 3, rtol=1e-15)
-    assert plan.settings.density is PAPER_DENSITY
+    # Sigma = 0.3 I read as a standard deviation; the printed reading is the other file's.
+    assert plan.settings.density is PAPER_DENSITIES["standard_deviation"]
+    printed = build_plan(load_scenario(REPO / "scenarios" / "paper_printed_sigma.yaml"))
+    assert printed.settings.density is PAPER_DENSITY
+    np.testing.assert_array_equal(printed.initial_poses, plan.initial_poses)
+    np.testing.assert_array_equal(printed.speeds, plan.speeds)
     assert plan.settings.resolution == (400, 640) and plan.settings.method == "grid"
     assert plan.settings.domain.as_tuple() == (-1.6, 1.6, -1.0, 1.0)
     assert [p.name for p in plan.policies] == ["lloyd", "temporal", "power"]
