@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 
 from coverage_policies.array_types import FloatArray
 from coverage_policies.domain import Domain
+from robotarium_sim.validation import count
 
 
 @runtime_checkable
@@ -108,7 +109,7 @@ class GaussianMixture:
 
     def sample(self, n: int, rng: np.random.Generator) -> FloatArray:
         """``n`` draws from the (untruncated) mixture, shape ``(n, 2)``."""
-        n = _check_count(n, "n")
+        n = count("n", n)
         comp = rng.choice(self.weights.size, size=n, p=self.weights / self.weights.sum())
         z = rng.standard_normal((n, 2))
         return self.means[comp] + np.einsum("nij,nj->ni", self._chol[comp], z)
@@ -309,9 +310,3 @@ def density_upper_bound(density: Density, domain: Domain) -> float | None:
     """The density's own bound on ``domain`` if it states one, else None."""
     fn = getattr(density, "upper_bound", None)
     return None if fn is None else fn(domain)
-
-
-def _check_count(n: object, name: str) -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"{name} must be a nonnegative integer, got {n!r}")
-    return int(n)

@@ -72,6 +72,7 @@ from robotarium_sim.constants import (
     TIME_STEP,
     WHEEL_RADIUS,
 )
+from robotarium_sim.validation import real
 
 if TYPE_CHECKING:
     from robotarium_sim.safety import SafetyReport
@@ -374,11 +375,7 @@ def _check_inputs(
 
 
 def _positive(name: str, value: float, *, allow_zero: bool = False) -> float:
-    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
-    if not ok or not math.isfinite(value) or value < 0 or (value == 0 and not allow_zero):
-        want = "nonnegative" if allow_zero else "positive"
-        raise ValueError(f"{name} must be finite and {want}, got {value!r}")
-    return float(value)
+    return real(name, value, positive=not allow_zero, nonnegative=allow_zero)
 
 
 def run_response(

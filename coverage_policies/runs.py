@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 from coverage_policies.array_types import FloatArray
 from coverage_policies.policies import CoveragePolicy, CoverageSettings, PolicyStep, get_policy
 from robotarium_sim.constants import TIME_STEP
+from robotarium_sim.validation import count, real
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -138,14 +139,9 @@ class _Log:
 
 
 def _check_run_args(tolerance: float, max_steps: int, dt: float) -> None:
-    if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
-        raise ValueError(f"tolerance must be finite and positive, got {tolerance!r}")
-    if isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)):
-        raise ValueError(f"max_steps must be a nonnegative integer, got {max_steps!r}")
-    if max_steps < 0:
-        raise ValueError(f"max_steps must be a nonnegative integer, got {max_steps!r}")
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be finite and positive, got {dt!r}")
+    real("tolerance", tolerance, positive=True)
+    count("max_steps", max_steps)
+    real("dt", dt, positive=True)
 
 
 def run_ideal(

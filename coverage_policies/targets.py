@@ -19,6 +19,7 @@ from coverage_policies.densities import (
     density_upper_bound,
 )
 from coverage_policies.domain import Domain
+from robotarium_sim.validation import count
 
 #: When a density states no bound, rejection sampling uses this factor times the largest
 #: value found on a 257 x 257 grid over the domain (and raises if a draw exceeds it).
@@ -52,9 +53,7 @@ def sample_targets(
         the density's own ``upper_bound`` if it states one (uniform, image, mixture), else
         `ESTIMATED_BOUND_FACTOR` times the grid maximum; a draw above it raises ValueError.
     """
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"n must be a nonnegative integer, got {n!r}")
-    n = int(n)
+    n = count("n", n)
     dom = Domain.from_any(domain)
     if rng is None:
         raise ValueError("rng must be a numpy.random.Generator or an integer seed, got None")

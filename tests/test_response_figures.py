@@ -273,8 +273,9 @@ def test_default_window(monkeypatch: pytest.MonkeyPatch, result: ResponseResult)
         ({"highlight": 6}, ValueError, r"highlight must be None or an event index in \[0, 6\)"),
         ({"highlight": -1}, ValueError, r"highlight must be None or an event index"),
         ({"highlight": True}, ValueError, r"highlight must be None or an event index"),
-        ({"every": 0}, ValueError, r"every must be an integer >= 1"),
-        ({"fps": 0}, ValueError, r"fps must be a positive number"),
+        ({"every": 0}, ValueError, r"every must be positive; got 0"),
+        ({"every": True}, TypeError, r"every must be an integer; got True"),
+        ({"fps": 0}, ValueError, r"fps must be finite and positive; got 0"),
     ],
 )
 def test_video_refuses_bad_arguments(

@@ -143,9 +143,9 @@ def test_trail_polylines() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"every": 0}, "every must be an integer >= 1"),
+        ({"every": 0}, "every must be positive; got 0"),
         ({"size": (641, 400)}, "size must be even"),
-        ({"fps": -1}, "fps must be a positive number"),
+        ({"fps": -1}, "fps must be finite and positive; got -1"),
         ({"kind": "general"}, "kind must be one of"),
         ({"outlines": "smooth"}, "outlines must be"),
     ],

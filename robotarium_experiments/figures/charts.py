@@ -3,7 +3,6 @@ reach a target."""
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -18,6 +17,7 @@ from robotarium_experiments.figures.style import (
     policy_color,
     policy_name,
 )
+from robotarium_sim.validation import real
 
 
 def figure_costs(path: str | os.PathLike[str], costs: Mapping[str, ArrayLike], dt: float) -> Path:
@@ -27,8 +27,7 @@ def figure_costs(path: str | os.PathLike[str], costs: Mapping[str, ArrayLike], d
 
     ``costs`` maps a policy name to ``(T+1,)`` values at ``t = k dt`` (``dt`` in seconds).
     """
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+    real("dt", dt, positive=True)
     if not costs:
         raise ValueError("costs must hold at least one policy")
     series = []

@@ -44,12 +44,7 @@ from robotarium_experiments.figures import (
     inside,
     robot_colors,
 )
-from robotarium_experiments.video.checks import (
-    _check_int,
-    _check_positive,
-    _check_size,
-    _check_trajectory,
-)
+from robotarium_experiments.video.checks import check_trajectory, frame_size
 from robotarium_experiments.video.egl import (
     _EGL_PLUGIN_MODULE,
     _EGL_PLUGIN_NAME,
@@ -71,6 +66,7 @@ from robotarium_sim.backends.pybullet_backend import REST_PENETRATION
 from robotarium_sim.backends.pybullet_import import pybullet
 from robotarium_sim.constants import TIME_STEP, WHEEL_RADIUS
 from robotarium_sim.model import gritsbot_urdf
+from robotarium_sim.validation import count, real
 
 Renderer = Literal["auto", "osmesa", "egl", "tiny"]
 #: The renderers a scene can use, and what may be asked for.
@@ -703,14 +699,14 @@ def write_camera_video(
     outlines : the cells' boundaries from the exact geometry ("exact"), the label grid
         ("grid") or "auto" (exact up to `EXACT_OUTLINE_ROBOTS` robots).
     """
-    p, h = _check_trajectory(positions, headings)
+    p, h = check_trajectory(positions, headings)
     if h is None:
         h = headings_from_motion(p)
     steps, n = p.shape[:2]
-    fps = _check_positive(fps, "fps")
-    every = _check_int(every, "every", 1)
-    dt = _check_positive(dt, "dt")
-    width, height = _check_size(size)
+    fps = real("fps", fps, positive=True)
+    every = count("every", every, positive=True)
+    dt = real("dt", dt, positive=True)
+    width, height = frame_size(size)
     if renderer not in RENDERER_CHOICES:
         raise ValueError(f"renderer must be one of {RENDERER_CHOICES}, got {renderer!r}")
     if outlines not in ("auto", "exact", "grid"):

@@ -29,11 +29,7 @@ from robotarium_experiments.figures import (
     policy_color,
     policy_name,
 )
-from robotarium_experiments.video.checks import (
-    _check_int,
-    _check_positive,
-    _check_trajectory,
-)
+from robotarium_experiments.video.checks import at_least, check_trajectory
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.topdown import (
     EXACT_OUTLINE_ROBOTS,
@@ -41,6 +37,7 @@ from robotarium_experiments.video.topdown import (
     TopDownFrames,
 )
 from robotarium_sim.constants import TIME_STEP
+from robotarium_sim.validation import count, real
 
 #: Size of each controller's panel, (width, height) pixels, and of the strip beneath.
 PANEL_SIZE: tuple[int, int] = (640, 420)
@@ -104,7 +101,7 @@ class CompareFrames:
         self.lengths: dict[str, int] = {}
         self.costs: dict[str, FloatArray] = {}
         self.panels: list[_Panel] = []
-        arrays = {name: _check_trajectory(r.positions, r.headings) for name, r in runs.items()}
+        arrays = {name: check_trajectory(r.positions, r.headings) for name, r in runs.items()}
         self.steps = max(p.shape[0] for p, _ in arrays.values()) - 1
         n = next(iter(arrays.values()))[0].shape[1]
         checked = []
@@ -237,12 +234,12 @@ def write_compare_video(
     v = np.asarray(speeds, dtype=float)
     if v.ndim != 1 or not np.all(np.isfinite(v)) or np.any(v <= 0):
         raise ValueError(f"speeds must be finite and positive with shape (N,), got {v!r}")
-    fps = _check_positive(fps, "fps")
-    every = _check_int(every, "every", 1)
-    trail = _check_int(trail, "trail", 0)
-    dt = _check_positive(dt, "dt")
+    fps = real("fps", fps, positive=True)
+    every = count("every", every, positive=True)
+    trail = count("trail", trail)
+    dt = real("dt", dt, positive=True)
     width, height = (int(x) for x in panel)
-    strip = _check_int(strip, "strip", 16)
+    strip = at_least("strip", strip, 16)
     if width < 16 or height < 16 or width % 2 or height % 2 or strip % 2:
         raise ValueError(
             f"panel and strip must be even and at least 16 pixels, got {panel}, {strip}"

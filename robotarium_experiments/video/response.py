@@ -20,9 +20,9 @@ from coverage_policies.array_types import FloatArray, IntArray
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import Domain
 from coverage_policies.response import ResponseResult
-from robotarium_experiments.video.checks import _check_int, _check_positive
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import TOPDOWN_SIZE, ArenaFrames, trail_indices
+from robotarium_sim.validation import count, real
 
 #: With ``window=None`` a response video shows the whole run when that makes at most this many
 #: frames (a minute at 30 fps); a longer run shows the highlighted event (from `HIGHLIGHT_LEAD`
@@ -88,7 +88,7 @@ def response_steps(
     frames, else the highlighted event's window (see `RESPONSE_MAX_FRAMES`), else the run's
     first `RESPONSE_MAX_FRAMES` frames.
     """
-    every = _check_int(every, "every", 1)
+    every = count("every", every, positive=True)
     h = _check_highlight(highlight, result.events.shape[0])
     last = result.poses.shape[0] - 1
     dt = result.dt
@@ -363,7 +363,7 @@ def write_response_video(
     """
     if not isinstance(result, ResponseResult):
         raise TypeError(f"result must be a ResponseResult, got {type(result).__name__}")
-    fps_ = _check_positive(fps, "fps")
+    fps_ = real("fps", fps, positive=True)
     steps = response_steps(result, window, highlight=highlight, every=every)
     dom = Domain.from_any(domain)
     phi = None if density is None else as_density(density)

@@ -25,15 +25,11 @@ from robotarium_experiments.figures import (
     exact_loops,
     inside,
 )
-from robotarium_experiments.video.checks import (
-    _check_int,
-    _check_positive,
-    _check_size,
-    _check_trajectory,
-)
+from robotarium_experiments.video.checks import check_trajectory, frame_size
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import TOPDOWN_SIZE, ArenaFrames
 from robotarium_sim.constants import TIME_STEP
+from robotarium_sim.validation import count, real
 
 #: Label grid of the top-down video's cells, (rows, cols): coarse, for speed.
 TOPDOWN_RESOLUTION: tuple[int, int] = (100, 160)
@@ -208,7 +204,7 @@ def write_topdown_video(
     outlines : cell outlines from the exact boundaries ("exact": smooth arcs), from the label
         grid ("grid": staircase, cheap), or "auto": exact up to `EXACT_OUTLINE_ROBOTS` robots.
     """
-    p, h = _check_trajectory(positions, headings)
+    p, h = check_trajectory(positions, headings)
     steps, n = p.shape[:2]
     v = np.asarray(speeds, dtype=float)
     if v.shape != (n,) or not np.all(np.isfinite(v)) or np.any(v <= 0):
@@ -217,11 +213,11 @@ def write_topdown_video(
     if kind == "mw" and weights is None:
         weights = v
     w = check_figure_weights(kind, weights, n)
-    fps = _check_positive(fps, "fps")
-    every = _check_int(every, "every", 1)
-    trail = _check_int(trail, "trail", 0)
-    dt = _check_positive(dt, "dt")
-    width, height = _check_size(size)
+    fps = real("fps", fps, positive=True)
+    every = count("every", every, positive=True)
+    trail = count("trail", trail)
+    dt = real("dt", dt, positive=True)
+    width, height = frame_size(size)
     if outlines not in ("auto", "exact", "grid"):
         raise ValueError(f"outlines must be 'auto', 'exact' or 'grid', got {outlines!r}")
     frames = TopDownFrames(
