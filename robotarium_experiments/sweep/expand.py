@@ -15,10 +15,10 @@ from robotarium_experiments.resources import MAX_VARIANTS, check_resources
 from robotarium_experiments.scenario import (
     Scenario,
     ScenarioError,
-    apply_overrides,
+    apply_values,
     validate_data,
 )
-from robotarium_experiments.sweep.schema import SweepError, SweepSpec, override_strings
+from robotarium_experiments.sweep.schema import SweepError, SweepSpec
 
 #: Readable prefixes are cut to this length; the hash keeps ids distinct.
 PREFIX_LENGTH = 48
@@ -144,7 +144,7 @@ def expand(spec: SweepSpec, base: dict[str, Any], *, force: bool = False) -> lis
             overrides = dict(combo)
             if seed is not None:
                 overrides = {spec.seed_field: seed, **overrides}
-            data = apply_overrides(base, override_strings(overrides))
+            data = apply_values(base, overrides)
             vid = variant_id(data, overrides, spec.seed_field)
             if vid in seen:
                 raise SweepError(

@@ -21,15 +21,15 @@ import math
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
-from robotarium_experiments.errors import ProblemsError
+from robotarium_experiments.errors import Location, ProblemsError, ScenarioError, raise_problems
 from robotarium_experiments.scenario import (
     NAME_PATTERN,
     PolicyName,
-    ScenarioError,
+    StrictModel,
     TargetsSpec,
-    apply_overrides,
+    apply_values,
     format_validation_error,
     parse_yaml,
     read_limited_text,
@@ -47,10 +47,8 @@ class SweepError(ProblemsError):
     """A sweep file that cannot be run; ``problems`` holds one message per problem."""
 
 
-class SweepSpec(BaseModel):
+class SweepSpec(StrictModel):
     """A sweep file."""
-
-    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
 
     name: Annotated[str, Field(pattern=NAME_PATTERN, max_length=100)] | None = None
     description: str = ""
@@ -72,30 +70,29 @@ class SweepSpec(BaseModel):
 
     @model_validator(mode="after")
     def _check(self) -> SweepSpec:
-        problems: list[str] = []
+        problems: list[tuple[Location, str]] = []
         if self.mode == "random" and self.samples is None:
-            problems.append("samples: required when mode is 'random'")
+            problems.append((("samples",), "required when mode is 'random'"))
         if self.mode == "grid" and self.samples is not None:
-            problems.append("samples: only when mode is 'random'")
+            problems.append((("samples",), "only when mode is 'random'"))
         if self.mode == "random" and not self.vary:
-            problems.append("vary: mode 'random' samples from vary, which is empty")
+            problems.append((("vary",), "mode 'random' samples from vary, which is empty"))
         if isinstance(self.seeds, list) and len(set(self.seeds)) != len(self.seeds):
-            problems.append(f"seeds: a seed is listed twice in {self.seeds}")
+            problems.append((("seeds",), f"a seed is listed twice in {self.seeds}"))
         if self.seeds is not None and self.seed_field in self.vary:
-            problems.append(f"vary.{self.seed_field}: also set by seeds")
+            problems.append((("vary", self.seed_field), "also set by seeds"))
         for key, values in self.vary.items():
             for i, value in enumerate(values):
                 if value in values[:i]:
-                    problems.append(f"vary.{key}[{i}]: {value!r} is listed twice")
+                    problems.append((("vary", key, i), f"{value!r} is listed twice"))
                 if not _finite(value):
-                    problems.append(f"vary.{key}[{i}]: NaN and infinity are not allowed")
+                    problems.append((("vary", key, i), "NaN and infinity are not allowed"))
             if key in self.fixed:
-                problems.append(f"vary.{key}: also in fixed")
+                problems.append((("vary", key), "also in fixed"))
         for key, value in self.fixed.items():
             if not _finite(value):
-                problems.append(f"fixed.{key}: NaN and infinity are not allowed")
-        if problems:
-            raise ValueError("; ".join(problems))
+                problems.append((("fixed", key), "NaN and infinity are not allowed"))
+        raise_problems(problems)
         return self
 
     @property
@@ -134,16 +131,6 @@ def _finite(value: Any) -> bool:
     return True
 
 
-def override_strings(overrides: dict[str, Any]) -> list[str]:
-    """``{"robots.count": 5}`` -> ``["robots.count=5"]`` for `apply_overrides`.
-
-    The values are written as JSON, which the scenario loader parses back to the same value.
-    """
-    import json
-
-    return [f"{key}={json.dumps(value)}" for key, value in overrides.items()]
-
-
 #: Scenario fields that hold an integer seed: what ``seed_field`` may name.
 SEED_FIELDS = ("seed", "robots.initial.seed", "targets.seed", "response.seed")
 
@@ -177,16 +164,11 @@ def validate_sweep_data(data: Any, *, default_name: str) -> SweepSpec:
     try:
         spec = SweepSpec.model_validate(data)
     except ValidationError as error:
-        problems: list[str] = []
-        for line in format_validation_error(error):
-            # Our own cross-field checks arrive as one "; "-joined message at the top level.
-            head, _, rest = line.partition(": ")
-            if head == "scenario" and rest.startswith("Value error, "):
-                problems.extend(rest.removeprefix("Value error, ").split("; "))
-            else:
-                problems.append(
-                    line.replace("scenario", "sweep", 1) if head == "scenario" else line
-                )
+        problems = [
+            # The root of the file is "scenario" in the scenario's messages.
+            "sweep" + line.removeprefix("scenario") if line.startswith("scenario: ") else line
+            for line in format_validation_error(error, SweepSpec)
+        ]
         raise SweepError(_one_seeds_message(problems, data.get("seeds"))) from None
     if spec.name is None:
         spec = spec.model_copy(update={"name": default_name})
@@ -242,7 +224,7 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
     fixed = {**spec.fixed, **TASK_OUTPUTS}
     fixed.setdefault("outputs.trajectories", spec.trajectories)
     try:
-        base = apply_overrides(base, override_strings(fixed))
+        base = apply_values(base, fixed)
     except ScenarioError as error:
         raise SweepError([f"fixed: {m}" for m in error.problems]) from None
     # Every varied key must name a field; checked with each key's first value.
@@ -252,7 +234,7 @@ def load_sweep(path: str | Path) -> tuple[SweepSpec, dict[str, Any], Path]:
     problems: list[str] = []
     for key, value in probe.items():
         try:
-            apply_overrides(base, override_strings({key: value}))
+            apply_values(base, {key: value})
         except ScenarioError as error:
             where = "seed_field" if key == spec.seed_field and key not in spec.vary else "vary"
             problems += [f"{where}: {m}" for m in error.problems]
