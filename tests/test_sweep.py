@@ -135,6 +135,45 @@ def test_no_pydantic_codes_in_sweep_messages(tmp_path: Path) -> None:
     assert not [p for p in caught.value.problems if "constrained" in p or "list[" in p]
 
 
+def test_cross_field_problems_are_one_message_each(tmp_path: Path) -> None:
+    body = "mode: random\nseeds: [1, 1]\nvary: {}\nfixed:\n  robots.count: .nan\n"
+    path = tmp_path / "cross.yaml"
+    path.write_text(f"base: {SCENARIOS / 'paper.yaml'}\n{body}")
+    with pytest.raises(SweepError) as caught:
+        load_sweep(path)
+    assert caught.value.problems == [
+        "samples: required when mode is 'random'",
+        "vary: mode 'random' samples from vary, which is empty",
+        "seeds: a seed is listed twice in [1, 1]",
+        "fixed.robots.count: NaN and infinity are not allowed",
+    ]
+
+
+def test_unknown_sweep_keys_are_hinted_from_the_sweep_fields(tmp_path: Path) -> None:
+    path = tmp_path / "hint.yaml"
+    path.write_text(f"base: {SCENARIOS / 'paper.yaml'}\nseed: 3\nrobots: {{count: 4}}\n")
+    with pytest.raises(SweepError) as caught:
+        load_sweep(path)
+    assert caught.value.problems == [
+        "seed: unknown field (did you mean 'seeds'?)",
+        "robots: unknown field",
+    ]
+
+
+def test_fixed_and_varied_values_are_set_as_given(tmp_path: Path) -> None:
+    # Values straight from the sweep file (no text round trip): a quoted number stays a
+    # string (and fails its variant), 1e3 a float, a list of lists a list of lists.
+    body = "vary:\n  robots.speed_ratios: [[1, 2.5]]\n  description: ['1e3', 'yes']\n"
+    spec, variants = load(write_sweep(tmp_path, body))
+    assert [v.data["description"] for v in variants] == ["1e3", "yes"]
+    assert [v.data["robots"]["speed_ratios"] for v in variants] == [[1, 2.5], [1, 2.5]]
+    assert variants[0].data["stop"]["max_steps"] == 60
+    # The variants' data are copies: changing one leaves the sweep's values alone.
+    variants[0].data["robots"]["speed_ratios"].append(9)
+    assert spec.vary["robots.speed_ratios"] == [[1, 2.5]]
+    assert variants[1].data["robots"]["speed_ratios"] == [1, 2.5]
+
+
 def test_target_count_must_be_in_every_varied_list_of_counts(tmp_path: Path) -> None:
     path = tmp_path / "counts.yaml"
     path.write_text(
