@@ -329,7 +329,7 @@ def test_cost_figure_linear_for_signed_costs(tmp_path: Path, captured: list[Figu
 
 
 def test_cost_figure_rejects_bad_input(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="dt must be finite and positive; got 0.0"):
+    with pytest.raises(ValueError, match=r"^dt must be finite and positive; got 0\.0$"):
         figure_costs(tmp_path / "c.png", {"lloyd": [1.0, 0.5]}, 0.0)
     with pytest.raises(ValueError, match=r"costs\['lloyd'\]\[0\] is 0"):
         figure_costs(tmp_path / "c.png", {"lloyd": [0.0, 0.5]}, 0.033)

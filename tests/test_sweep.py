@@ -135,29 +135,29 @@ def test_no_pydantic_codes_in_sweep_messages(tmp_path: Path) -> None:
     assert not [p for p in caught.value.problems if "constrained" in p or "list[" in p]
 
 
-def test_cross_field_problems_are_one_message_each(tmp_path: Path) -> None:
-    body = "mode: random\nseeds: [1, 1]\nvary: {}\nfixed:\n  robots.count: .nan\n"
-    path = tmp_path / "cross.yaml"
+@pytest.mark.parametrize(
+    ("body", "problems"),
+    [
+        (
+            "mode: random\nseeds: [1, 1]\nvary: {}\nfixed:\n  robots.count: .nan\n",
+            [
+                "samples: required when mode is 'random'",
+                "vary: mode 'random' samples from vary, which is empty",
+                "seeds: a seed is listed twice in [1, 1]",
+                "fixed.robots.count: NaN and infinity are not allowed",
+            ],
+        ),
+        # Unknown keys are hinted from the sweep's own fields, not the scenario's.
+        ("seed: 3\nrobots: {count: 4}\n", ["seed: unknown field (did you mean 'seeds'?)",
+                                          "robots: unknown field"]),
+    ],
+)  # fmt: skip
+def test_sweep_problems_are_one_message_each(tmp_path: Path, body: str, problems: list) -> None:
+    path = tmp_path / "bad.yaml"
     path.write_text(f"base: {SCENARIOS / 'paper.yaml'}\n{body}")
     with pytest.raises(SweepError) as caught:
         load_sweep(path)
-    assert caught.value.problems == [
-        "samples: required when mode is 'random'",
-        "vary: mode 'random' samples from vary, which is empty",
-        "seeds: a seed is listed twice in [1, 1]",
-        "fixed.robots.count: NaN and infinity are not allowed",
-    ]
-
-
-def test_unknown_sweep_keys_are_hinted_from_the_sweep_fields(tmp_path: Path) -> None:
-    path = tmp_path / "hint.yaml"
-    path.write_text(f"base: {SCENARIOS / 'paper.yaml'}\nseed: 3\nrobots: {{count: 4}}\n")
-    with pytest.raises(SweepError) as caught:
-        load_sweep(path)
-    assert caught.value.problems == [
-        "seed: unknown field (did you mean 'seeds'?)",
-        "robots: unknown field",
-    ]
+    assert caught.value.problems == problems
 
 
 def test_fixed_and_varied_values_are_set_as_given(tmp_path: Path) -> None:

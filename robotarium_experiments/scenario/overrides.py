@@ -12,7 +12,8 @@ from __future__ import annotations
 import copy
 import difflib
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from functools import partial
 from typing import Any
 
 from pydantic import BaseModel
@@ -59,17 +60,7 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
     ScenarioError
         Every override that is malformed or names no field, one message each.
     """
-    out = copy.deepcopy(data)
-    problems: list[str] = []
-    for text in overrides:
-        try:
-            path, value = parse_override(text)
-            _set_path(out, path, value)
-        except ScenarioError as error:
-            problems.extend(error.problems)
-    if problems:
-        raise ScenarioError(problems)
-    return out
+    return _apply(data, [partial(parse_override, text) for text in overrides])
 
 
 def apply_values(data: dict[str, Any], values: Mapping[str, Any]) -> dict[str, Any]:
@@ -81,11 +72,23 @@ def apply_values(data: dict[str, Any], values: Mapping[str, Any]) -> dict[str, A
     ScenarioError
         Every key that is malformed or names no field, one message each.
     """
+    return _apply(data, [partial(_key_value, key, value) for key, value in values.items()])
+
+
+def _key_value(key: str, value: Any) -> tuple[list[str | int], Any]:
+    return parse_key(key.strip()), copy.deepcopy(value)
+
+
+def _apply(
+    data: dict[str, Any], entries: Sequence[Callable[[], tuple[list[str | int], Any]]]
+) -> dict[str, Any]:
+    """A copy of ``data`` with each entry's ``(path, value)`` set; every problem collected."""
     out = copy.deepcopy(data)
     problems: list[str] = []
-    for key, value in values.items():
+    for entry in entries:
         try:
-            _set_path(out, parse_key(key.strip()), copy.deepcopy(value))
+            path, value = entry()
+            _set_path(out, path, value)
         except ScenarioError as error:
             problems.extend(error.problems)
     if problems:

@@ -43,6 +43,15 @@ Pose = Annotated[list[float], Field(min_length=3, max_length=3)]
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9._-]*$"
 
 
+def repeated(field: str, values: list[Any]) -> list[tuple[Location, str]]:
+    """A problem at ``(field, i)`` for each value listed again at index ``i``."""
+    return [
+        ((field, i), f"{value!r} is listed twice")
+        for i, value in enumerate(values)
+        if value in values[:i]
+    ]
+
+
 class StrictModel(BaseModel):
     """A closed, strict, finite model: the base of the scenario and sweep schemas."""
 
@@ -201,11 +210,7 @@ class PoliciesSpec(StrictModel):
     @model_validator(mode="after")
     def _check(self) -> PoliciesSpec:
         problems: list[tuple[Location, str]] = []
-        seen: set[str] = set()
-        for i, name in enumerate(self.names):
-            if name in seen:
-                problems.append((("names", i), f"{name!r} is listed twice"))
-            seen.add(name)
+        problems += repeated("names", self.names)
         explicit = self.power_weights == "explicit"
         if explicit and self.power_weight_values is None:
             problems.append((("power_weight_values",), "required when power_weights is 'explicit'"))
@@ -317,11 +322,7 @@ class TargetsSpec(StrictModel):
     @model_validator(mode="after")
     def _check(self) -> TargetsSpec:
         problems: list[tuple[Location, str]] = []
-        seen: set[int] = set()
-        for i, count in enumerate(self.counts):
-            if count in seen:
-                problems.append((("counts", i), f"{count} is listed twice"))
-            seen.add(count)
+        problems += repeated("counts", self.counts)
         if not self.counts and not self.sets_of_100:
             problems.append((("counts",), "no targets: give counts or sets_of_100 > 0"))
         raise_problems(problems)
@@ -352,11 +353,7 @@ class ResponseSpec(StrictModel):
     @model_validator(mode="after")
     def _check(self) -> ResponseSpec:
         problems: list[tuple[Location, str]] = []
-        seen: set[str] = set()
-        for i, mode in enumerate(self.modes):
-            if mode in seen:
-                problems.append((("modes", i), f"{mode!r} is listed twice"))
-            seen.add(mode)
+        problems += repeated("modes", self.modes)
         if "stream" in self.modes and self.rate is None:
             problems.append((("rate",), "required when modes contains 'stream'"))
         raise_problems(problems)
