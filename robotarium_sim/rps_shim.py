@@ -199,6 +199,36 @@ def rps_aliases(
         sys.modules.update(saved)
 
 
+@contextlib.contextmanager
+def deferred_offscreen_draws() -> Iterator[None]:
+    """Inside a script run on an off-screen matplotlib backend (Agg, pdf, ...), make
+    ``canvas.draw_idle()`` a request that nothing acts on, as matplotlib allows ("request a
+    redraw once control returns to the event loop": there is none, and no one sees the canvas).
+
+    Scripts that redraw their own figures every step (V2's ekf_experiment: three figures,
+    4,000 steps) then spend no time rendering pictures nobody looks at; ``savefig`` and an
+    explicit ``canvas.draw()`` still render everything. On-screen backends are left alone.
+    Restored afterwards.
+    """
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from robotarium_sim.figure import is_interactive_backend
+
+    if is_interactive_backend():
+        yield
+        return
+    saved = FigureCanvasBase.__dict__["draw_idle"]
+    FigureCanvasBase.draw_idle = _no_redraw  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        FigureCanvasBase.draw_idle = saved  # type: ignore[method-assign]
+
+
+def _no_redraw(self: object, *args: object, **kwargs: object) -> None:
+    """``draw_idle`` off-screen: nothing to refresh (see `deferred_offscreen_draws`)."""
+
+
 def run_script(
     path: str | Path,
     argv: Sequence[str] = (),
@@ -253,6 +283,7 @@ def run_script(
     try:
         with (
             legacy_numpy_names(),
+            deferred_offscreen_draws(),
             rps_aliases(release, examples_folder(script), **robotarium_overrides),
         ):
             if on_start is not None:
