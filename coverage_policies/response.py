@@ -190,6 +190,20 @@ def _positive(name: str, value: float, *, allow_zero: bool = False) -> float:
     return float(value)
 
 
+def _check_settings(
+    capture_radius: float, dwell: float, max_time: float, give_up: tuple[float, float], rule: str
+) -> tuple[float, float, float, tuple[float, float]]:
+    capture_radius = _positive("capture_radius", capture_radius)
+    dwell = _positive("dwell", dwell, allow_zero=True)
+    max_time = _positive("max_time", max_time)
+    if len(give_up) != 2:
+        raise ValueError(f"give_up must be (factor, extra), got {give_up!r}")
+    give_up = (_positive("give_up factor", give_up[0]), _positive("give_up extra", give_up[1]))
+    if rule not in ("owner", "fastest"):
+        raise ValueError(f"rule must be 'owner' or 'fastest', got {rule!r}")
+    return capture_radius, dwell, max_time, give_up
+
+
 def run_response(
     poses: ArrayLike,
     speeds: ArrayLike,
@@ -252,6 +266,9 @@ def run_response(
 
     The run is deterministic: same inputs, bit-identical result.
     """
+    # Long for its keyword options and their documentation only: this checks them and builds
+    # the records, the control loop is `_serve`, its phases are methods of `FleetState` and
+    # `EventLog` (coverage_policies.response_fleet).
     from robotarium_sim.robotarium import Robotarium
 
     if rate is not None:
@@ -262,14 +279,9 @@ def run_response(
         arrival_times = poisson_arrivals(rate, np.shape(events)[0], rng)
     stations, v, q, arrivals = _check_inputs(poses, speeds, events, arrival_times)
     n = stations.shape[1]
-    capture_radius = _positive("capture_radius", capture_radius)
-    dwell = _positive("dwell", dwell, allow_zero=True)
-    max_time = _positive("max_time", max_time)
-    if len(give_up) != 2:
-        raise ValueError(f"give_up must be (factor, extra), got {give_up!r}")
-    give_up = (_positive("give_up factor", give_up[0]), _positive("give_up extra", give_up[1]))
-    if rule not in ("owner", "fastest"):
-        raise ValueError(f"rule must be 'owner' or 'fastest', got {rule!r}")
+    capture_radius, dwell, max_time, give_up = _check_settings(
+        capture_radius, dwell, max_time, give_up, rule
+    )
     bounds = np.asarray(boundary_points, dtype=float)
     if bounds.shape != (4,):
         raise ValueError(f"boundary_points must be [xmin, xmax, ymin, ymax], got {bounds!r}")
@@ -314,38 +326,14 @@ def run_response(
         max_steps=math.ceil(max_time / TIME_STEP),
         on_event=on_event,
     )
-    v_at = np.where(log.responders >= 0, v[np.maximum(log.responders, 0)], np.nan)
-    gaps = [q[:, 0] - bounds[0], bounds[1] - q[:, 0], q[:, 1] - bounds[2], bounds[3] - q[:, 1]]
-    return ResponseResult(
-        events=q,
-        arrival_times=log.released,
-        dispatch_times=log.dispatch,
-        capture_times=log.capture,
-        responders=log.responders,
-        owners=log.owners,
-        handed_over=(log.responders >= 0) & (log.responders != log.owners),
-        abandoned=log.abandoned,
-        predicted=log.predicted,
-        predicted_from_station=log.from_station,
-        predicted_to_capture=np.maximum(log.predicted - capture_radius / v_at, 0.0),
-        measured=log.capture - log.dispatch,
-        waiting=log.dispatch - log.released,
-        heading_error=log.heading,
-        barrier_steps=log.barrier_steps,
-        min_clearance=log.clearance,
-        wall_distance=np.min(np.abs(np.stack(gaps)), axis=0),
-        stations=stations,
-        speeds=v,
-        poses=poses_read,
+    return log.result(
+        fleet,
+        stations,
+        poses_read,
         steps=steps,
-        dt=TIME_STEP,
         completed=done,
         safety=report,
         barrier_failures=barrier.failures,
-        capture_radius=capture_radius,
-        abandon_times=log.abandon_times,
-        detours=log.detours,
-        return_detours=fleet.return_detours,
     )
 
 

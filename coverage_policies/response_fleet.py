@@ -16,6 +16,7 @@ import math
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,7 +35,11 @@ from coverage_policies.response_motion import (
     detour_point,
     go_to_point,
 )
+from coverage_policies.response_result import ResponseResult
 from robotarium_sim.constants import MAX_LINEAR_VELOCITY, TIME_STEP
+
+if TYPE_CHECKING:
+    from robotarium_sim.safety import SafetyReport
 
 
 @dataclass(frozen=True)
@@ -385,3 +390,52 @@ class EventLog:
                 others = np.hypot(x[0] - x[0, i], x[1] - x[1, i])
                 others[i] = np.inf
                 self.clearance[j] = min(self.clearance[j], float(others.min()))
+
+    def result(
+        self,
+        fleet: FleetState,
+        stations: FloatArray,
+        poses: FloatArray,
+        *,
+        steps: int,
+        completed: bool,
+        safety: SafetyReport,
+        barrier_failures: int,
+    ) -> ResponseResult:
+        """The `ResponseResult` of the run that filled this log and ``fleet``, from the
+        stations ``(3, N)`` and every pose read ``(steps + 1, 3, N)``."""
+        q, v, bounds = self.points, fleet.speeds, fleet.rules.bounds
+        capture_radius = fleet.rules.capture_radius
+        v_at = np.where(self.responders >= 0, v[np.maximum(self.responders, 0)], np.nan)
+        gaps = [q[:, 0] - bounds[0], bounds[1] - q[:, 0], q[:, 1] - bounds[2], bounds[3] - q[:, 1]]
+        return ResponseResult(
+            events=q,
+            arrival_times=self.released,
+            dispatch_times=self.dispatch,
+            capture_times=self.capture,
+            responders=self.responders,
+            owners=self.owners,
+            handed_over=(self.responders >= 0) & (self.responders != self.owners),
+            abandoned=self.abandoned,
+            predicted=self.predicted,
+            predicted_from_station=self.from_station,
+            predicted_to_capture=np.maximum(self.predicted - capture_radius / v_at, 0.0),
+            measured=self.capture - self.dispatch,
+            waiting=self.dispatch - self.released,
+            heading_error=self.heading,
+            barrier_steps=self.barrier_steps,
+            min_clearance=self.clearance,
+            wall_distance=np.min(np.abs(np.stack(gaps)), axis=0),
+            stations=stations,
+            speeds=v,
+            poses=poses,
+            steps=steps,
+            dt=TIME_STEP,
+            completed=completed,
+            safety=safety,
+            barrier_failures=barrier_failures,
+            capture_radius=capture_radius,
+            abandon_times=self.abandon_times,
+            detours=self.detours,
+            return_detours=fleet.return_detours,
+        )
