@@ -47,6 +47,12 @@ head-on both turn right and pass each other; a robot holding its station is pass
 left. No randomness: seeded runs stay bit-identical. A returning robot on a detour is not
 free (it is not sent events while it cannot reach anything). ``ResponseResult.detours`` and
 ``return_detours`` count the steps spent on detours.
+
+Layout: the robot states, `go_to_point` and `detour_point` are in
+`coverage_policies.response_motion`, the per-robot and per-event records with one method a
+phase in `coverage_policies.response_fleet`, `ResponseResult` and `summarize` in
+`coverage_policies.response_result`; this module runs the loop and re-exports their public
+names (`__all__`), so callers import everything from here as before.
 """
 
 from __future__ import annotations
@@ -94,6 +100,7 @@ if TYPE_CHECKING:
     from robotarium_sim.robotarium import Robotarium
     from robotarium_sim.safety import SafetyReport
 
+# Callers import from here also what lives in response_motion and response_result.
 __all__ = [
     "DEFAULT_CAPTURE_RADIUS",
     "DEFAULT_DRIVE_ANGLE",

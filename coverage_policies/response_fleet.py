@@ -2,12 +2,13 @@
 
 `FleetState` holds the robots (N): state, task, service clock, stall window and detour;
 `EventLog` holds the events (M): release, dispatch, capture or abandonment, and what the
-responder met on its way. `coverage_policies.response.run_response` reads the poses, then
-calls, in this order, `EventLog.release`, `FleetState.arrive`, `FleetState.finish_service`,
-`FleetState.settle`, `EventLog.dispatch`, and (the run not over) `FleetState.command`
-(goals, `FleetState.detect_stalls`, the go-to-point law), the certificate,
-`FleetState.advance_detours` and `EventLog.record_travel`. The rules themselves are described
-in the docstring of `coverage_policies.response`.
+responder met on its way. Each control step, the loop of
+`coverage_policies.response.run_response` reads the poses and calls, in this order,
+`EventLog.release`, `FleetState.arrive`, `FleetState.finish_service`, `FleetState.settle`,
+`EventLog.dispatch_waiting` and, the run not over, `FleetState.command` (goals,
+`FleetState.detect_stalls`, the go-to-point law), the certificate, `FleetState.advance_detours`
+and `EventLog.record_travel`. The rules themselves are in the docstring of
+`coverage_policies.response`.
 """
 
 from __future__ import annotations
