@@ -96,3 +96,35 @@ def test_each_tree_has_its_robotarium_abc() -> None:
         assert issubclass(robotarium.Robotarium, ARobotarium)
         assert cycleGL(3)[0].tolist() == [2.0, -1.0, -1.0]
     assert "rps" not in sys.modules
+
+
+def test_draw_idle_renders_nothing_off_screen_inside_a_script_run(tmp_path: Path) -> None:
+    import matplotlib
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    assert not matplotlib.get_backend().lower().startswith(("qt", "tk", "gtk", "wx", "macosx"))
+    script = tmp_path / "redraws.py"
+    script.write_text(
+        "import json, sys\n"
+        "import matplotlib.pyplot as plt\n"
+        "import rps.robotarium as robotarium\n"
+        "fig, ax = plt.subplots()\n"
+        "draws = []\n"
+        "fig.canvas.mpl_connect('draw_event', lambda event: draws.append(1))\n"
+        "line, = ax.plot([0, 1], [0, 1])\n"
+        "for k in range(50):\n"
+        "    line.set_data([0, k], [0, k])\n"
+        "    fig.canvas.draw_idle()\n"
+        "idle = len(draws)\n"
+        "fig.savefig(sys.argv[1])\n"
+        "fig.canvas.draw()\n"
+        "json.dump([idle, len(draws)], open(sys.argv[2], 'w'))\n"
+    )
+    before = FigureCanvasBase.draw_idle
+    run_script(script, [str(tmp_path / "out.png"), str(tmp_path / "draws.json")])
+    import json
+
+    idle, total = json.loads((tmp_path / "draws.json").read_text())
+    assert (idle, total) == (0, 2)  # 50 requests, no render; savefig and draw() render
+    assert (tmp_path / "out.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert FigureCanvasBase.draw_idle is before  # restored after the run
