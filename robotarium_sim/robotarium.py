@@ -57,7 +57,8 @@ class Robotarium:
         Whose end-of-run report :meth:`call_at_scripts_end` prints: v1.0.0's (8f00bdc, the
         worst robot's figures) or the classic simulator's (5f4b290, totals, its collision
         check the centres within one robot diameter); see :mod:`robotarium_sim.report_text`.
-        With ``"v1"`` a step keeps the wheel-clipped command, as v1.0.0 does.
+        With ``"v1"`` a step keeps the wheel-clipped command, as v1.0.0 does; with
+        ``"classic"`` no wheel is clipped (counted only), as the classic simulator.
     robot : {"gritsbot", "gternal"} or RobotSpec
         The robot: the classic GRITSbot (base length 0.105 m) or V2.0.0's GTernal (0.11 m,
         collider 0.01 m ahead of the axle). Sets the physics model, the unicycle-to-wheel
@@ -370,7 +371,7 @@ class Robotarium:
         self.close()
 
     def _threshold(self) -> tuple[np.ndarray, np.ndarray]:
-        """The commanded velocities as wheel speeds clipped to the actuator limit.
+        """The commanded velocities as wheel speeds, clipped to the actuator limit (v1).
 
         Returns
         -------
@@ -381,7 +382,11 @@ class Robotarium:
         """
         wheels = unicycle_to_wheels(self.velocities, self.wheel_radius, self.base_length)
         wheel_speeds, exceeded = clip_wheel_speeds(wheels, self.max_wheel_velocity)
-        if self.release != "classic" and exceeded.any():
+        if self.release == "classic":
+            # The classic simulator integrates the command as thresholded (v and w apart) and
+            # only counts a wheel over the limit; it never clips one.
+            return wheels, exceeded
+        if exceeded.any():
             # v1.0.0 keeps the clipped command: a script that stops setting velocities drives
             # on with it, and the actuator check does not fire again.
             clipped = wheels_to_unicycle(wheel_speeds, self.wheel_radius, self.base_length)

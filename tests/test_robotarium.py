@@ -260,3 +260,25 @@ def test_two_hundred_robots_on_pybullet_by_default_placement() -> None:
 def test_too_many_robots_for_the_arena_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match="number_of_robots=600 do not fit"):
         Robotarium(600, show_figure=False, backend="kinematic")
+
+
+@pytest.mark.parametrize("release", ["classic", "v1"])
+def test_classic_counts_a_wheel_over_the_limit_and_v1_clips_it(release: str) -> None:
+    # v = 0.2 m/s and w = 3 rad/s ask the outer wheel for (0.2 + 3 * 0.0525) / 0.016 = 22 rad/s.
+    r = Robotarium(
+        1,
+        show_figure=False,
+        sim_in_real_time=False,
+        initial_conditions=np.zeros((3, 1)),
+        backend="euler",
+        release=release,
+    )
+    r.get_poses()
+    r.set_velocities([0], np.array([[0.2], [3.0]]))
+    r.step()
+    heading = r.get_poses()[2, 0]
+    assert r.safety_report.actuator_violations == 1
+    if release == "classic":  # the classic simulator integrates the command as thresholded
+        assert heading == pytest.approx(3.0 * 0.033, abs=1e-12)
+    else:  # both wheels scaled into 12.5 rad/s
+        assert heading < 0.06
