@@ -269,7 +269,7 @@ def test_auto_without_osmesa_or_egl_plugin_falls_back_to_tiny(
     tmp_path: Path, run: dict, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     no_osmesa(monkeypatch)
-    monkeypatch.setattr(video.egl, "_egl_plugin_path", lambda: None)
+    monkeypatch.setattr(video.egl, "egl_plugin_path", lambda: None)
     assert egl_status() == (False, "this pybullet has no eglRenderer plugin")
     with pytest.warns(RuntimeWarning) as caught:
         got = write_camera_video(
@@ -310,7 +310,7 @@ def test_egl_probe_starts_one_child_and_that_child_starts_none(
 ) -> None:
     """The probe's child renders a camera scene, which asks for the GL strings: that must not
     start a probe of its own (a chain of children, each ~300 MB, until the machine runs out)."""
-    if video.egl._egl_plugin_path() is None:
+    if video.egl.egl_plugin_path() is None:
         pytest.skip("this pybullet has no eglRenderer plugin")
     started: list[list[str]] = []
     real_run = video.egl.subprocess.run

@@ -200,7 +200,7 @@ def test_run_without_libosmesa_falls_back_and_says_why(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(video.osmesa, "osmesa_library", lambda: None)
-    monkeypatch.setattr(video.egl, "_egl_plugin_path", lambda: None)  # and no EGL either
+    monkeypatch.setattr(video.egl, "egl_plugin_path", lambda: None)  # and no EGL either
     got = run_videos(tmp_path, monkeypatch, video_policy="temporal", camera_renderer="osmesa")
     (camera,) = [v for v in got["results"]["videos"] if v["view"] == "camera"]
     assert camera["renderer"] == "tiny"

@@ -46,12 +46,12 @@ from robotarium_experiments.figures import (
 )
 from robotarium_experiments.video.checks import check_trajectory, frame_size
 from robotarium_experiments.video.egl import (
-    _EGL_PLUGIN_MODULE,
-    _EGL_PLUGIN_NAME,
-    _egl_plugin_path,
-    _quiet,
+    EGL_PLUGIN_MODULE,
+    EGL_PLUGIN_NAME,
     egl_info,
+    egl_plugin_path,
     egl_status,
+    quiet_fds,
 )
 from robotarium_experiments.video.encoding import mp4_writer
 from robotarium_experiments.video.frames import headings_from_motion, label_font
@@ -299,11 +299,11 @@ class CameraScene:
         self._client: int | None = cid
         try:
             if renderer == "egl":
-                plugin_path = _egl_plugin_path()
+                plugin_path = egl_plugin_path()
                 if plugin_path is None:
-                    raise RuntimeError(f"this pybullet has no {_EGL_PLUGIN_MODULE} plugin")
-                with _quiet(1, 2) if quiet else contextlib.nullcontext():
-                    plugin = pybullet.loadPlugin(plugin_path, _EGL_PLUGIN_NAME, physicsClientId=cid)
+                    raise RuntimeError(f"this pybullet has no {EGL_PLUGIN_MODULE} plugin")
+                with quiet_fds(1, 2) if quiet else contextlib.nullcontext():
+                    plugin = pybullet.loadPlugin(plugin_path, EGL_PLUGIN_NAME, physicsClientId=cid)
                 if plugin < 0:
                     raise RuntimeError(f"loading the EGL plugin returned {plugin}")
                 self._plugin = plugin
@@ -486,7 +486,7 @@ class CameraScene:
                 line_width=CELL_LINE_WIDTH * max(1.0, width / 640.0),
             )
         # The EGL plugin prints GL details on its first renders.
-        with _quiet(1) if self._plugin is not None else contextlib.nullcontext():
+        with quiet_fds(1) if self._plugin is not None else contextlib.nullcontext():
             image = pybullet.getCameraImage(
                 width,
                 height,
@@ -508,7 +508,7 @@ class CameraScene:
         width, height = self.size
         if self._gl is not None:
             return self._gl.segmentation(self.view, self.projection)
-        with _quiet(1) if self._plugin is not None else contextlib.nullcontext():
+        with quiet_fds(1) if self._plugin is not None else contextlib.nullcontext():
             image = pybullet.getCameraImage(
                 width,
                 height,
@@ -544,7 +544,7 @@ class CameraScene:
             self._gl = None
         cid, self._client = self._client, None
         if cid is not None:
-            with _quiet(1, 2):
+            with quiet_fds(1, 2):
                 if self._plugin is not None:
                     pybullet.unloadPlugin(self._plugin, physicsClientId=cid)
                 if pybullet.isConnected(physicsClientId=cid):

@@ -27,8 +27,8 @@ from coverage_policies.domain import Domain
 #: Seconds the EGL probe may take before it counts as failed.
 EGL_PROBE_TIMEOUT = 120.0
 
-_EGL_PLUGIN_MODULE = "eglRenderer"
-_EGL_PLUGIN_NAME = "_eglRendererPlugin"
+EGL_PLUGIN_MODULE = "eglRenderer"
+EGL_PLUGIN_NAME = "_eglRendererPlugin"
 # Environment variables that decide whether EGL works; the probe is repeated if they change.
 _EGL_ENV = (
     "__EGL_VENDOR_LIBRARY_FILENAMES",
@@ -49,8 +49,8 @@ _PROBE_SCRIPT = (
 )
 
 
-def _egl_plugin_path() -> str | None:
-    spec = importlib.util.find_spec(_EGL_PLUGIN_MODULE)
+def egl_plugin_path() -> str | None:
+    spec = importlib.util.find_spec(EGL_PLUGIN_MODULE)
     return None if spec is None or spec.origin is None else spec.origin
 
 
@@ -106,8 +106,8 @@ def egl_status() -> tuple[bool, str]:
     rendering a small scene in a child process, because the plugin ends the whole process when
     EGL is missing, and crashes on some scenes.
     """
-    if _egl_plugin_path() is None:
-        return False, f"this pybullet has no {_EGL_PLUGIN_MODULE} plugin"
+    if egl_plugin_path() is None:
+        return False, f"this pybullet has no {EGL_PLUGIN_MODULE} plugin"
     if os.environ.get(_IN_PROBE_ENV):
         return True, "this is the EGL test process"
     ok, reason, _ = _probe_egl(_env_key())
@@ -117,7 +117,7 @@ def egl_status() -> tuple[bool, str]:
 def egl_info() -> dict[str, str] | None:
     """GL vendor, renderer and version strings the EGL plugin reported in `egl_status`'s test,
     or None when EGL does not work here."""
-    if _egl_plugin_path() is None or os.environ.get(_IN_PROBE_ENV):
+    if egl_plugin_path() is None or os.environ.get(_IN_PROBE_ENV):
         return None
     ok, _, info = _probe_egl(_env_key())
     return dict(info) if ok else None
@@ -144,7 +144,7 @@ def _egl_self_test() -> None:
 
 
 @contextlib.contextmanager
-def _quiet(*fds: int) -> Iterator[None]:
+def quiet_fds(*fds: int) -> Iterator[None]:
     """Silence C-level writes to the file descriptors ``fds`` (the EGL plugin prints its GL
     details to stdout and stderr)."""
     for stream in (sys.stdout, sys.stderr):

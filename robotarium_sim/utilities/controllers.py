@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from robotarium_sim import validation
-from robotarium_sim.utilities.misc import _wrap
+from robotarium_sim.utilities.misc import wrap_to_pi
 from robotarium_sim.utilities.transformations import (
     create_si_to_uni_dynamics,
     create_si_to_uni_dynamics_with_backwards_motion,
@@ -193,7 +193,7 @@ def create_clf_unicycle_pose_controller(
         on_goal = e <= _ON_GOAL
         e = np.where(on_goal, 0.0, e)
         theta = np.where(on_goal, 0.0, np.arctan2(ey, ex))
-        alpha = _wrap(theta - (x[2] - goal[2]))
+        alpha = wrap_to_pi(theta - (x[2] - goal[2]))
         ca = np.cos(alpha)
         sinc_alpha = np.sinc(alpha / np.pi)  # sin(alpha) / alpha, equal to 1 at alpha = 0
         v = gamma * e * ca
@@ -284,7 +284,7 @@ def create_hybrid_unicycle_pose_controller(
 
         error = goal[:2] - x[:2]
         distance = np.linalg.norm(error, axis=0)
-        heading_error = _wrap(goal[2] - x[2])
+        heading_error = wrap_to_pi(goal[2] - x[2])
 
         drive = approaching & (distance > tol_p - eps)
         turn = ~drive & (np.abs(heading_error) > tol_r)
@@ -349,7 +349,7 @@ def _pose_clf_velocities(
     ex, ey = c * dx + s * dy, -s * dx + c * dy  # R(-theta_goal) (p_goal - p)
     e = np.hypot(ex, ey)
     theta = np.arctan2(ey, ex)
-    alpha = _wrap(theta - (x[2] - goal[2]))
+    alpha = wrap_to_pi(theta - (x[2] - goal[2]))
     ca = np.cos(alpha)
     small = np.abs(alpha) < 1e-6  # V2.0.0's threshold for sin(alpha) / alpha -> 1
     sinc_alpha = np.ones_like(alpha)
@@ -468,7 +468,7 @@ def create_pose_controller_hybrid(
 
         error = goal[:2] - x[:2]
         distance = np.linalg.norm(error, axis=0)
-        heading_error = _wrap(goal[2] - x[2])
+        heading_error = wrap_to_pi(goal[2] - x[2])
         drive = approaching & (distance > tol_p - eps)
         turn = ~drive & (np.abs(heading_error) > tol_r)
 
@@ -489,7 +489,7 @@ def create_pose_controller_hybrid(
 def _park(dxu: np.ndarray, x: np.ndarray, goal: np.ndarray, tol_p: float, tol_r: float) -> None:
     """Zero the commands of robots strictly inside both tolerances (V2.0.0's parking rule)."""
     near = np.linalg.norm(x[:2] - goal[:2], axis=0) < tol_p
-    aligned = np.abs(_wrap(x[2] - goal[2])) < tol_r
+    aligned = np.abs(wrap_to_pi(x[2] - goal[2])) < tol_r
     dxu[:, near & aligned] = 0.0
 
 

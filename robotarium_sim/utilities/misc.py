@@ -114,7 +114,7 @@ def as_generator(rng: RngLike, name: str = "rng") -> np.random.Generator:
     )
 
 
-def _wrap(angle: np.ndarray) -> np.ndarray:
+def wrap_to_pi(angle: np.ndarray) -> np.ndarray:
     """Angles wrapped to ``[-pi, pi]``."""
     return np.arctan2(np.sin(angle), np.cos(angle))
 
@@ -209,7 +209,7 @@ def at_pose(
     tol_p = validation.real("position_error", position_error, nonnegative=True)
     tol_r = validation.real("rotation_error", rotation_error, nonnegative=True)
     distance = np.linalg.norm(x[:2] - goal[:2], axis=0)
-    heading = np.abs(_wrap(x[2] - goal[2]))
+    heading = np.abs(wrap_to_pi(x[2] - goal[2]))
     return np.nonzero((distance <= tol_p) & (heading <= tol_r))
 
 
@@ -487,7 +487,7 @@ def create_at_pose(position_error: float = 0.05, rotation_error: float = 0.2) ->
         x = validation.real_matrix("states", states, 3, finite=False)
         goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
         near = np.linalg.norm(x[:2] - goal[:2], axis=0) <= tol_p
-        aligned = np.abs(_wrap(x[2] - goal[2])) <= tol_r
+        aligned = np.abs(wrap_to_pi(x[2] - goal[2])) <= tol_r
         idxs = near & aligned
         return bool(np.all(idxs)), idxs
 
