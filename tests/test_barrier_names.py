@@ -1030,8 +1030,13 @@ def test_against_the_reference_run_in_a_subprocess(commit: str) -> None:
                 case["obstacles"] = obstacles.tolist()
                 args.append(obstacles)
             cases.append(case)
-            ours[key] = getattr(module, name)()(*args)
-    for mode, atol in (("tight", 1e-5), ("as_is", 0.03)):
+            factory = getattr(module, name)
+            ours[key] = {
+                "tight": exact(factory)(*args),
+                "as_is": factory()(*args),
+                "solves_like_reference": "solver" in inspect.signature(factory).parameters,
+            }
+    for mode in ("tight", "as_is"):
         result = subprocess.run(
             [sys.executable, "-c", COMPARE, mode],
             input=json.dumps(cases),
@@ -1043,11 +1048,17 @@ def test_against_the_reference_run_in_a_subprocess(commit: str) -> None:
         )
         assert result.returncode == 0, result.stderr
         theirs = json.loads(result.stdout.strip().splitlines()[-1])
-        for key, answer in ours.items():
+        for key, answers in ours.items():
             # "tight": the reference's code with cvxopt's tolerances at 1e-10 gives our
-            # answers; "as_is": its own 1e-2 tolerances and 50 iterations, centimetres per
-            # second off the optimum (compared as point velocities: [v; l w]).
+            # optimum (solver="osqp"); "as_is": its own 1e-2 tolerances and 50 iterations give
+            # our default, the same solve (the quadprog names: the optimum, centimetres per
+            # second from the reference's loosened cvxopt in the tight mode's place).
+            # Compared as point velocities: [v; l w].
+            atol = 1e-5 if mode == "tight" else 1e-8 if answers["solves_like_reference"] else 0.03
             scale = np.array([[1.0], [LOOK_AHEAD.get(key.split("/")[0], 1.0)]])
             np.testing.assert_allclose(
-                scale * answer, scale * np.array(theirs[key]), atol=atol, err_msg=f"{mode} {key}"
+                scale * answers[mode],
+                scale * np.array(theirs[key]),
+                atol=atol,
+                err_msg=f"{mode} {key}",
             )
