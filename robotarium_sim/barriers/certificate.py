@@ -188,22 +188,21 @@ class BarrierCertificate:
 
     def _solve(self, problem: qpsolvers.Problem, keys: np.ndarray | None = None) -> QPResult:
         if self.solves_like_reference:
-            self.last_problem = problem
+            # No warm start: cvxopt's answer has no multipliers here, so _memory is cleared.
             result = solve_like_reference(problem, accept_unconverged=self.accept_unconverged)
-            self.last_result = result
-            self.last_residual = result.residual
-            self.last_status = result.status
-            return result
-        if self.solver_preset not in PRESETS:
-            raise ValueError(f"solver_preset must be one of {PRESETS}; got {self.solver_preset!r}")
+        else:
+            if self.solver_preset not in PRESETS:
+                raise ValueError(
+                    f"solver_preset must be one of {PRESETS}; got {self.solver_preset!r}"
+                )
+            result = solve_barrier_qp(
+                problem,
+                tolerance=self.tolerance,
+                preset=self.solver_preset,
+                warm_start=self._memory if self.warm_start else None,
+                row_keys=keys,
+            )
         self.last_problem = problem
-        result = solve_barrier_qp(
-            problem,
-            tolerance=self.tolerance,
-            preset=self.solver_preset,
-            warm_start=self._memory if self.warm_start else None,
-            row_keys=keys,
-        )
         self.last_result = result
         self.last_residual = result.residual
         self.last_status = result.status
