@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from itertools import cycle, islice
+from typing import Any
 
 import numpy as np
 
@@ -31,6 +32,7 @@ from coverage_policies.response import DEFAULT_GIVE_UP, poisson_arrivals
 from coverage_policies.targets import sample_targets
 from robotarium_experiments.resources import check_resources
 from robotarium_experiments.scenario import (
+    DEFAULT_BARRIER_GAINS,
     TESTBED_BACKENDS,
     BarrierSpec,
     DensitySpec,
@@ -397,6 +399,36 @@ def response_region(scenario: Scenario) -> Domain | None:
     if not (xmin < xmax and ymin < ymax):
         return None
     return Domain(xmin, xmax, ymin, ymax)
+
+
+@dataclass(frozen=True)
+class ResponseBarrier:
+    """The certificate the response runs drive through (``response.certificate``).
+
+    Attributes
+    ----------
+    kind : str
+        ``"body_safe"`` or ``"unicycle_with_boundary"``.
+    gain : float
+        ``barrier.gain`` when ``barrier.kind`` is the same family (body-safe, or the SI
+        certificate for rps' unicycle one), else that kind's default (5 /s, 100).
+    body_safe_options : dict or None
+        ``barrier``'s body-safe keywords (``recovery_speed``, ``safety_margin``, ``liveness``)
+        for the body-safe kind, None for rps' one.
+    """
+
+    kind: str
+    gain: float
+    body_safe_options: dict[str, Any] | None
+
+
+def response_barrier(scenario: Scenario) -> ResponseBarrier:
+    """The response runs' certificate and its gain (:class:`ResponseBarrier`)."""
+    spec, b = scenario.response, scenario.barrier
+    kind = "body_safe" if spec is None else spec.certificate
+    family = "body_safe" if kind == "body_safe" else "si_with_boundary"
+    gain = b.resolved_gain if b.kind == family else DEFAULT_BARRIER_GAINS[family]
+    return ResponseBarrier(kind, gain, b.body_safe_keywords if kind == "body_safe" else None)
 
 
 def response_safety_radius(scenario: Scenario) -> float:

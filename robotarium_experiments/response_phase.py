@@ -14,6 +14,7 @@ from robotarium_experiments.plan import (
     Plan,
     ResponseEvents,
     response_backend_options,
+    response_barrier,
     response_max_time,
     response_safety_radius,
     response_walls,
@@ -50,6 +51,7 @@ def respond(
     if spec is None:
         raise ValueError("respond needs a scenario with a response section")
     max_time = response_max_time(plan, events)
+    barrier = response_barrier(sc)
     start = time.perf_counter()
     result = run_response(
         response_stations(plan, outcome),
@@ -63,14 +65,14 @@ def respond(
         dwell=spec.dwell,
         backend=spec.backend,
         backend_options=response_backend_options(sc),
-        barrier_gain=sc.barrier.resolved_gain,
+        barrier_gain=barrier.gain,
         safety_radius=response_safety_radius(sc),
         projection_distance=sc.barrier.projection_distance,
         boundary_points=response_walls(sc),
         max_time=max_time,
         on_event=on_event,
-        barrier_kind="body_safe" if sc.barrier.kind == "body_safe" else "unicycle_with_boundary",
-        body_safe_options=sc.barrier.body_safe_options(),
+        barrier_kind=barrier.kind,  # type: ignore[arg-type]
+        body_safe_options=barrier.body_safe_options,
     )
     return ResponseRun(result=result, max_time=max_time, wall_time=time.perf_counter() - start)
 

@@ -18,6 +18,7 @@ from robotarium_experiments.plan import (
     Plan,
     ResponseEvents,
     response_backend_options,
+    response_barrier,
     response_region,
     response_safety_radius,
     response_walls,
@@ -182,12 +183,13 @@ def response_settings(state: RunState) -> ResponseSettings | None:
         return None
     region = response_region(sc)
     b = sc.barrier
+    chosen = response_barrier(sc)
     rng = f"[{sc.seed}, 2]" if spec.seed is None else str(spec.seed)
     barrier: SingleIntegratorBarrier | BodySafeBarrier
-    if b.kind == "si_with_boundary":
+    if chosen.kind == "unicycle_with_boundary":
         barrier = SingleIntegratorBarrier(
             kind="unicycle_with_boundary",
-            gain=b.resolved_gain,
+            gain=chosen.gain,
             safety_radius=response_safety_radius(sc),
             projection_distance=b.projection_distance,
             magnitude_limit=MAX_LINEAR_VELOCITY,
@@ -195,9 +197,9 @@ def response_settings(state: RunState) -> ResponseSettings | None:
     else:
         barrier = BodySafeBarrier(
             kind="body_safe",
-            gain=b.resolved_gain,
+            gain=chosen.gain,
             projection_distance=b.projection_distance,
-            **(b.body_safe_options() or {}),
+            **(chosen.body_safe_options or {}),
         )
     return ResponseSettings(
         modes=list(spec.modes),

@@ -2,8 +2,8 @@
 # predicted (issue 6): after each controller's formation has converged on the PyBullet
 # testbed, the same 200 single events, then the same Poisson stream of 100 events, are served
 # by the robots themselves: the owner of the event's cell (in that controller's own partition)
-# turns, drives at its v_i through the unicycle barrier certificate, dwells and returns; a busy
-# owner hands the event to the next-best free robot. Takes several minutes (see the README).
+# turns, drives at its v_i through the body-safe unicycle certificate, dwells and returns; a
+# busy owner hands the event to the next-best free robot. Takes several minutes (see the README).
 name: paper_response
 description: >-
   Kim et al., coverage control with different maximum speeds: Lloyd, temporal-cost and
@@ -25,6 +25,7 @@ domain: {xmin: -1.6, xmax: 1.6, ymin: -1.0, ymax: 1.0}
 
 density:
   kind: paper            # (23): Gaussians at (0.8, 0.8), (-0.8, -0.8), Sigma = 0.3 I
+  sigma_reading: standard_deviation   # as paper.yaml
 
 partition:
   method: grid
@@ -73,6 +74,8 @@ response:
   rule: owner            # the paper's: the owner of the event's cell responds
   capture_radius: 0.05   # m
   dwell: 1.0             # s
-  wall_margin: 0.1       # m: the walls' barrier keeps robots ~0.085 m off the walls
+  wall_margin: 0.1       # m: the certificate keeps robot centres 0.06-0.09 m off the walls
   backend: pybullet
+  certificate: body_safe # bodies and wheel limits in one QP (rps' unicycle_with_boundary:
+                         #   fewer captures, slower; README)
   # seed: null -> numpy.random.default_rng([seed, 2]).spawn(2)

@@ -16,8 +16,10 @@ from coverage_policies.response import poisson_arrivals, run_response
 from coverage_policies.targets import sample_targets
 from robotarium_experiments import runner
 from robotarium_experiments.plan import (
+    ResponseBarrier,
     build_plan,
     draw_response_events,
+    response_barrier,
     response_region,
     response_safety_radius,
 )
@@ -147,6 +149,26 @@ def test_barrier_settings_of_the_response_runs() -> None:
     assert response_safety_radius(sc) == 0.16
 
 
+def test_the_response_certificate_and_its_gain() -> None:
+    # Default body-safe with its own gain; the SI barrier's gain 100 is rps' unicycle one's.
+    sc = validate_data({"response": {}, "barrier": {"gain": 50.0, "liveness": False}})
+    assert response_barrier(sc) == ResponseBarrier(
+        "body_safe", 5.0, {"recovery_speed": 0.05, "safety_margin": 0.005, "liveness": False}
+    )
+    sc = validate_data(
+        {"response": {"certificate": "unicycle_with_boundary"}, "barrier": {"gain": 50.0}}
+    )
+    assert response_barrier(sc) == ResponseBarrier("unicycle_with_boundary", 50.0, None)
+    sc = validate_data({"response": {}, "barrier": {"kind": "body_safe", "gain": 8.0}})
+    assert response_barrier(sc).gain == 8.0
+    sc = validate_data(
+        {"response": {"certificate": "unicycle_with_boundary"}, "barrier": {"kind": "body_safe"}}
+    )
+    assert response_barrier(sc).gain == 100.0
+    (bad,) = problems_of({"response": {"certificate": "cbf"}})
+    assert bad.startswith("response.certificate: ") and "'body_safe'" in bad
+
+
 # -- the events -------------------------------------------------------------------------------
 
 
@@ -249,7 +271,17 @@ def test_run_writes_conforming_response_results(tiny_run) -> None:
     assert check_results(data) == []
     top = data["response"]
     assert top["modes"] == ["single", "stream"] and top["file"] == "response.npz"
-    assert top["barrier"]["safety_radius"] == 0.12 and top["walls"] == [-1.6, 1.6, -1.0, 1.0]
+    # The default certificate of the response runs: body-safe, its own gain (the scenario's
+    # barrier is the SI one, gain 100).
+    assert top["barrier"] == {
+        "kind": "body_safe",
+        "gain": 5.0,
+        "projection_distance": 0.05,
+        "recovery_speed": 0.05,
+        "safety_margin": 0.005,
+        "liveness": True,
+    }
+    assert top["walls"] == [-1.6, 1.6, -1.0, 1.0]
     assert top["region"] == pytest.approx([-1.5, 1.5, -0.9, 0.9])
     assert data["files"]["response"] == "response.npz"
     assert "response.csv" in data["files"]["tables"]
@@ -292,11 +324,12 @@ def test_numbers_equal_a_direct_run_on_the_same_stations_and_events(tiny_run) ->
             capture_radius=0.05,
             dwell=0.3,
             backend="kinematic",
-            barrier_gain=100.0,
+            barrier_gain=5.0,
             safety_radius=0.12,
             projection_distance=0.05,
             boundary_points=(-1.6, 1.6, -1.0, 1.0),
             max_time=entry["response"][mode]["max_time_s"],
+            barrier_kind="body_safe",
         )
         got = entry["response"][mode]
         assert got["measured"]["mean"] == float(np.nanmean(direct.measured))

@@ -91,6 +91,16 @@ def test_paper_yaml_is_the_papers_experiment() -> None:
     np.testing.assert_allclose(plan.settings.power_weight_vector(), 0.4 * r / 3, rtol=1e-12)
 
 
+def test_paper_response_yaml_is_paper_yaml_plus_the_response() -> None:
+    paper = load_scenario(REPO / "scenarios" / "paper.yaml").model_dump()
+    response = load_scenario(REPO / "scenarios" / "paper_response.yaml").model_dump()
+    assert response.pop("response")["certificate"] == "body_safe"
+    assert paper.pop("response") is None
+    for key in ("name", "description"):
+        paper.pop(key), response.pop(key)
+    assert response == paper
+
+
 @pytest.mark.parametrize("backend", ["ideal", "kinematic", "pybullet"])
 def test_no_backend_takes_speeds_over_the_robots(backend: str) -> None:
     # The fitted factor 1.52 of the published times: 0.228 m/s, over the GRITSbot's 0.2.

@@ -271,16 +271,19 @@ class BarrierSpec(StrictModel):
         """``gain``, or the kind's default when omitted."""
         return DEFAULT_BARRIER_GAINS[self.kind] if self.gain is None else self.gain
 
-    def body_safe_options(self) -> dict[str, Any] | None:
+    @property
+    def body_safe_keywords(self) -> dict[str, Any]:
         """Keywords of ``create_body_safe_unicycle_certificate`` beyond the gain and boundary
-        (None for the SI kind)."""
-        if self.kind != "body_safe":
-            return None
+        (whatever ``kind`` is: the response runs' certificate reads them too)."""
         return {
             "recovery_speed": self.recovery_speed,
             "safety_margin": self.safety_margin,
             "liveness": self.liveness,
         }
+
+    def body_safe_options(self) -> dict[str, Any] | None:
+        """:attr:`body_safe_keywords` for kind ``body_safe``, None for the SI kind."""
+        return self.body_safe_keywords if self.kind == "body_safe" else None
 
     @model_validator(mode="after")
     def _check(self) -> BarrierSpec:
@@ -347,6 +350,10 @@ class ResponseSpec(StrictModel):
     dwell: NonNegFloat = 1.0
     wall_margin: NonNegFloat = 0.1
     backend: Literal["pybullet", "kinematic"] = "pybullet"
+    #: The responders drive through this unicycle certificate: ``body_safe`` (bodies, wheel
+    #: limits as constraints; measured better on paper_response.yaml, README) or rps 1.x's
+    #: ``unicycle_with_boundary`` (projected points, then scaled to the wheel limit).
+    certificate: Literal["body_safe", "unicycle_with_boundary"] = "body_safe"
     seed: NonNegInt | None = None
     max_time: PosFloat | None = None
 

@@ -118,6 +118,7 @@ __all__ = [
     "build_body_safe_qp",
     "class_k",
     "covering_disc",
+    "hold_until_feasible",
     "rim_matrix",
 ]
 
@@ -390,6 +391,41 @@ def build_body_safe_qp(
         wall_h=h_wall,
         u_nominal=u_nominal,
     )
+
+
+def hold_until_feasible(
+    problem: qpsolvers.Problem, u: np.ndarray, tolerance: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """A feasible answer made of an unfinished iterate ``u`` ``(2N,)``: hold robots in place.
+
+    Every robot with a variable in a row that ``u`` violates by more than ``tolerance`` is
+    held (its rim speeds set to 0), again until no row is violated. When every row's right
+    side is at least ``-tolerance`` (no pair or wall deeper than the dead zone: the strict QP
+    of a safe crowd) this ends with a feasible answer, at worst ``u = 0``: a row whose robots
+    are all held asks ``0 <= h``. The box holds for ``u`` clipped to it and for 0.
+
+    Returns
+    -------
+    (u, held) or None
+        The answer ``(2N,)`` and the held robots (bool ``(N,)``); ``None`` when some row
+        has ``h < -tolerance`` (holding cannot satisfy it).
+    """
+    G, h = problem.G, problem.h
+    n = u.size // 2
+    held = np.zeros(n, dtype=bool)
+    answer = np.clip(u, problem.lb, problem.ub)
+    if G is None or h is None:
+        return answer, held
+    if np.any(h < -tolerance):
+        return None
+    rows = sp.csr_matrix(G)
+    while True:
+        broken = np.flatnonzero(rows @ answer - h > tolerance)
+        if broken.size == 0:
+            return answer, held
+        robots = np.unique(rows[broken].indices // 2)
+        held[robots] = True
+        answer.reshape((n, 2))[robots] = 0.0
 
 
 def relaxed_problem(built: BodySafeQP, rows: np.ndarray, penalty: float) -> qpsolvers.Problem:

@@ -21,6 +21,21 @@ When the QP is infeasible
     infeasible without ``relax_infeasible``, the certificate brakes: zero velocity for every
     robot, counted in ``failures`` every time, reported to the testbed and warned once per
     certificate (:class:`~robotarium_sim.barriers.failures.BarrierFailureWarning`).
+
+When the solver stops unfinished: holding robots
+    In a packed crowd the strict QP of a safe configuration (every right side >= 0, many of
+    them 0: pairs at the dead zone) can take ADMM thousands of iterations (3,000-12,000
+    measured at 200 robots on PyBullet, 0.2-0.7 s); braking every robot then stalls the
+    crowd, and the next cold solve is as hard. So the strict QP gets ``max_iterations``
+    (:data:`BODY_SAFE_MAX_ITERATIONS`), and when no iterate passed by then the answer is made
+    of the solver's last iterate (:func:`~robotarium_sim.barriers.body_safe.hold_until_feasible`):
+    every robot of a row it violates is held (rim speeds 0), again until no row is violated.
+    As ``u = 0`` satisfies every row of that QP, this ends with an answer that satisfies
+    every row to the tolerance, certified like any other; only optimality is given up. Such
+    calls are counted in ``holds`` (robots in ``held_robot_steps``) and warned once
+    (:class:`HeldRobotsWarning`); the next solve starts from the held answer with the stopped
+    solver's multipliers. The relaxed QP (violated rows) keeps the solver's own caps, since
+    holding cannot answer it.
 """
 
 from __future__ import annotations
@@ -35,6 +50,7 @@ from robotarium_sim.barriers.body_safe import (
     BodySafeQP,
     build_body_safe_qp,
     covering_disc,
+    hold_until_feasible,
     pair_cutoff,
     relaxed_problem,
     rim_matrix,
@@ -42,6 +58,11 @@ from robotarium_sim.barriers.body_safe import (
 from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
 from robotarium_sim.barriers.liveness import DeadlockBreaker
 from robotarium_sim.barriers.solution import QPResult, WarmStart
+
+#: Default cap on the solver's iterations per call. Packed crowds of 200 on PyBullet pose QPs
+#: that ADMM needs 3,000-12,000 iterations for (about 200 rows at the dead zone's right side
+#: of 0); past the cap the call is answered by holding robots (module docstring).
+BODY_SAFE_MAX_ITERATIONS = 1000
 
 #: Rows of the answer with less slack than this (m/s) count as active for the liveness rule.
 ACTIVE_SLACK = 1e-5
@@ -51,6 +72,13 @@ class RelaxedCertificateWarning(RuntimeWarning):
     """The body-safe certificate relaxed the recovery rows of violated pairs or walls.
 
     Raised at most once per certificate; every event is counted in ``relaxations``.
+    """
+
+
+class HeldRobotsWarning(RuntimeWarning):
+    """The body-safe certificate's solver stopped unfinished; some robots were held in place.
+
+    Raised at most once per certificate; every event is counted in ``holds``.
     """
 
 
@@ -82,6 +110,10 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         Relax violated rows instead of braking when the QP is infeasible (module docstring).
     relaxation_weight : float
         Exact-penalty weight of the slacks of a relaxed QP (m/s of objective per m/s).
+    max_iterations : int or None
+        Cap on the solver's iterations for the strict QP; an unfinished one is answered by
+        holding robots (module docstring). ``None``: the solver's own caps. The relaxed QP
+        (violated rows) always has the solver's own caps: holding cannot answer it.
     name : str
         The function that created it (for messages).
 
@@ -93,6 +125,10 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         The certified distance between covering centres, ``2 covering_radius + margin``.
     relaxations : int
         Calls answered by the relaxed QP.
+    holds : int
+        Calls answered by holding robots in place (the solver stopped unfinished).
+    held_robot_steps : int
+        Robots held, summed over calls.
     violation_steps : numpy.ndarray of int, shape (N,)
         Calls in which each robot's covering disc overlapped another's, or its covering
         centre was more than ``safety_margin`` past the boundary margin.
@@ -121,6 +157,7 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         time_step: float,
         relax_infeasible: bool,
         relaxation_weight: float,
+        max_iterations: int | None = None,
         name: str = "create_body_safe_unicycle_certificate",
     ) -> None:
         super().__init__(name)
@@ -168,7 +205,11 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         self.pair_cutoff = pair_cutoff(
             self.barrier_gain, self.safety_radius, offset, self.base_length, self.rim_limit
         )
+        self.max_iterations = max_iterations
         self.relaxations = 0
+        self.holds = 0
+        self.held_robot_steps = 0
+        self._hold_warned = False
         self.violation_steps = np.zeros(0, dtype=np.int64)
         self.last_pair_active = np.zeros(0, dtype=bool)
         self.last_built: BodySafeQP | None = None
@@ -218,11 +259,13 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         if relax and self._deeply_violated(built):
             result = self._relaxed(built, violated)
         else:
-            result = self._solve(built.problem, built.keys)
+            result = self._solve(built.problem, built.keys, max_iterations=self.max_iterations)
             if relax and not (result.ok and result.x is not None):
                 result = self._relaxed(built, violated)
         if result.ok and result.x is not None:
             answer = result.x
+        elif violated.size == 0:
+            answer = self._held(built, result)
         if answer is None:
             self.last_pair_active = np.zeros(n, dtype=bool)
             return self._brake(
@@ -276,6 +319,31 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
                     stacklevel=3,
                 )
         return result
+
+    def _held(self, built: BodySafeQP, result: QPResult) -> np.ndarray | None:
+        """The unfinished strict QP answered by holding robots (module docstring)."""
+        stopped = result.stopped_at
+        start = built.u_nominal if stopped is None else stopped.x[: built.u_nominal.size]
+        found = hold_until_feasible(built.problem, start, self.tolerance)
+        if found is None:
+            return None
+        answer, held = found
+        self.holds += 1
+        self.held_robot_steps += int(np.count_nonzero(held))
+        if stopped is not None and stopped.x.size == answer.size:
+            # The next solve starts here, with the stopped solver's multipliers.
+            self._memory = WarmStart(x=answer.copy(), y=stopped.y, keys=built.keys, rho=stopped.rho)
+        if not self._hold_warned:
+            self._hold_warned = True
+            warnings.warn(
+                f"{self.name}: the QP was not solved within its iteration cap; "
+                f"{int(np.count_nonzero(held))} robot(s) of rows the solver's last iterate "
+                "violated were held in place and every row holds (further holds of this "
+                "certificate are counted in `holds`, not warned)",
+                HeldRobotsWarning,
+                stacklevel=3,
+            )
+        return answer
 
     def _deeply_violated(self, built: BodySafeQP) -> bool:
         """Some row deeper than the margin (not a sampled-data or tracking overshoot)."""

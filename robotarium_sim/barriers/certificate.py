@@ -186,7 +186,13 @@ class BarrierCertificate:
         """Whether this certificate solves the complete QP with the reference's cvxopt."""
         return checked_qp_solver(self.solver) == "cvxopt"
 
-    def _solve(self, problem: qpsolvers.Problem, keys: np.ndarray | None = None) -> QPResult:
+    def _solve(
+        self,
+        problem: qpsolvers.Problem,
+        keys: np.ndarray | None = None,
+        *,
+        max_iterations: int | None = None,
+    ) -> QPResult:
         if self.solves_like_reference:
             # No warm start: cvxopt's answer has no multipliers here, so _memory is cleared.
             result = solve_like_reference(problem, accept_unconverged=self.accept_unconverged)
@@ -201,6 +207,7 @@ class BarrierCertificate:
                 preset=self.solver_preset,
                 warm_start=self._memory if self.warm_start else None,
                 row_keys=keys,
+                max_iterations=max_iterations,
             )
         self.last_problem = problem
         self.last_result = result

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -169,12 +169,15 @@ class AttemptOutcome:
         OSQP's status at the end.
     iterations : int
         OSQP iterations used.
+    last : WarmStart or None
+        The last finite iterate (clipped to the bounds) with its multipliers and ``rho``.
     """
 
     accepted: Candidate | None
     best: Candidate | None
     status: str
     iterations: int
+    last: WarmStart | None = None
 
 
 @dataclass(frozen=True)
@@ -288,6 +291,7 @@ def _fast_attempt(
     iterations = 0
     previous_active: np.ndarray | None = None
     polished_active: np.ndarray | None = None
+    last: WarmStart | None = None
     while iterations < max_iter:
         result = solver.solve(raise_error=False)
         iterations += int(result.info.iter)
@@ -296,6 +300,7 @@ def _fast_attempt(
             break
         x = barrier.clip(np.asarray(result.x, dtype=np.float64))
         y = np.asarray(result.y, dtype=np.float64)
+        last = WarmStart(x=x, y=y, rho=rho)
         residual = barrier.residual(x)
         active = barrier.active_set(y)
         candidate = None
@@ -313,14 +318,14 @@ def _fast_attempt(
             polished_active = active
             polished = _polished(barrier, y, active, rho, limits)
             if polished is not None:
-                return AttemptOutcome(polished, polished, status, iterations)
+                return AttemptOutcome(polished, polished, status, iterations, last)
         if accept:
-            return AttemptOutcome(candidate, candidate, status, iterations)
+            return AttemptOutcome(candidate, candidate, status, iterations, last)
         previous_active = active
         if "infeasible" in status or status == "solved":
             break
         rho = _next_rho(solver, attempt, result.info, rho)
-    return AttemptOutcome(None, best, status, iterations)
+    return AttemptOutcome(None, best, status, iterations, last)
 
 
 def _lift(candidate: Candidate, rows: np.ndarray, barrier: BarrierProblem) -> Candidate:
@@ -336,6 +341,18 @@ def _lift(candidate: Candidate, rows: np.ndarray, barrier: BarrierProblem) -> Ca
         polished=candidate.polished,
         rho=candidate.rho,
     )
+
+
+def _lift_iterate(
+    iterate: WarmStart | None, rows: np.ndarray, barrier: BarrierProblem
+) -> WarmStart | None:
+    """An iterate of ``barrier.restricted(rows)`` with multipliers for every row (0 elsewhere)."""
+    if iterate is None or iterate.y is None:
+        return iterate
+    y = np.zeros(barrier.m + barrier.n)
+    y[rows] = iterate.y[: rows.size]
+    y[barrier.m :] = iterate.y[rows.size :]
+    return WarmStart(x=iterate.x, y=y, rho=iterate.rho)
 
 
 def _restricted_start(start: WarmStart | None, rows: np.ndarray, m: int) -> WarmStart | None:
@@ -361,6 +378,7 @@ def _working_set_attempt(
     best: Candidate | None = None
     status = "not run"
     iterations = 0
+    last: WarmStart | None = None
     for _ in range(WORKING_SET_ROUNDS):
         rows = np.flatnonzero(keep)
         if rows.size > WORKING_SET_MAX_FRACTION * barrier.m:
@@ -374,25 +392,29 @@ def _working_set_attempt(
         )
         status = outcome.status
         iterations += outcome.iterations
+        last = _lift_iterate(outcome.last, rows, barrier) or last
         for found in (outcome.best, outcome.accepted):
             if found is not None:
                 lifted = _lift(found, rows, barrier)
                 if lifted.residual <= limits.tolerance:
                     best = _lower_gap(best, lifted)
         if outcome.accepted is None:
-            return AttemptOutcome(None, best, status, iterations)
+            return AttemptOutcome(None, best, status, iterations, last)
         lifted = _lift(outcome.accepted, rows, barrier)
         if lifted.residual <= limits.tolerance:
             return AttemptOutcome(lifted, lifted, status, iterations)
         # Rows the answer violates or nearly reaches join; continue from the answer.
         start = WarmStart(x=lifted.x, y=lifted.y, rho=lifted.rho)
         keep |= barrier.slack_ratio(lifted.x) <= WORKING_SET_SLACK
+    if iterations >= attempt.max_iter:
+        return AttemptOutcome(None, best, status, iterations, last)
     outcome = _fast_attempt(barrier, attempt, start, attempt.max_iter - iterations, limits)
     return AttemptOutcome(
         outcome.accepted,
         _lower_gap(best, outcome.best),
         outcome.status,
         iterations + outcome.iterations,
+        outcome.last or last,
     )
 
 
@@ -405,6 +427,7 @@ def solve_fast(
     warm_start: WarmStart | None,
     row_keys: np.ndarray | None,
     overrides: Mapping[str, float | int | bool],
+    max_iterations: int | None = None,
 ) -> QPResult:
     """Solve ``barrier`` (built from ``problem``) by :data:`FAST_ATTEMPTS` (module docstring).
 
@@ -422,10 +445,14 @@ def solve_fast(
         Identity of this problem's rows, to carry ``warm_start``'s multipliers over.
     overrides : Mapping[str, float | int | bool]
         OSQP settings for every chunk.
+    max_iterations : int, optional
+        A cap on the iterations of all attempts together (each attempt keeps its own cap
+        within it; attempts past the cap are not run). ``None``: the attempts' caps only.
 
     Returns
     -------
     QPResult
+        Without an answer, ``stopped_at`` holds the last iterate of the last attempt run.
     """
     limits = Limits(tolerance=tolerance, gap_tolerance=gap_tolerance, overrides=overrides)
     warm = None
@@ -436,7 +463,12 @@ def solve_fast(
     status = "not run"
     iterations = 0
     attempts = 0
+    last: WarmStart | None = None
     for attempt in FAST_ATTEMPTS:
+        if max_iterations is not None:
+            if iterations >= max_iterations:
+                break
+            attempt = replace(attempt, max_iter=min(attempt.max_iter, max_iterations - iterations))
         attempts += 1
         start = warm if attempt.warm else None
         if attempt.working_set and barrier.m >= WORKING_SET_MIN_ROWS * barrier.n:
@@ -445,6 +477,7 @@ def solve_fast(
             outcome = _fast_attempt(barrier, attempt, start, attempt.max_iter, limits)
         status = outcome.status
         iterations += outcome.iterations
+        last = outcome.last or last
         best = _lower_gap(best, outcome.best)
         if outcome.accepted is not None:
             best = outcome.accepted
@@ -459,6 +492,7 @@ def solve_fast(
             iterations=iterations,
             gap=math.inf,
             preset="fast",
+            stopped_at=last,
         )
     # The reported residual is recomputed from the problem as given.
     residual = constraint_residual(problem, best.x)

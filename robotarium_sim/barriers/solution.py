@@ -72,6 +72,11 @@ class QPResult:
         The :func:`~robotarium_sim.barriers.solver.solve_barrier_qp` preset that solved it
         (``"legacy"`` for every problem with equality constraints, whatever was asked);
         ``None`` for a closed-form answer (no solver ran) or a solve by another function.
+    stopped_at : WarmStart or None
+        Where the fast preset stopped when no iterate satisfied the constraints (``x`` is then
+        ``None``): its last iterate, clipped to the bounds, with its multipliers and ``rho``.
+        Not an answer (it violates some row); a certificate can make one of it (the
+        body-safe certificate's hold) and start the next solve there.
     """
 
     x: np.ndarray | None
@@ -85,3 +90,4 @@ class QPResult:
     y: np.ndarray | None = None
     rho: float | None = None
     preset: str | None = None
+    stopped_at: WarmStart | None = None

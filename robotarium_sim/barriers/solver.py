@@ -194,6 +194,7 @@ def solve_barrier_qp(
     gap_tolerance: float = GAP_TOLERANCE,
     warm_start: WarmStart | None = None,
     row_keys: np.ndarray | None = None,
+    max_iterations: int | None = None,
     **osqp_settings: float | int | bool,
 ) -> QPResult:
     """Solve a barrier QP with OSQP and verify the answer (module docstring).
@@ -216,6 +217,9 @@ def solve_barrier_qp(
         Previous answer (fast preset); ignored when its size does not match.
     row_keys : numpy.ndarray of int64, shape (m,), optional
         Identity of this problem's rows, to carry ``warm_start``'s multipliers over.
+    max_iterations : int, optional
+        Fast preset: a cap on the OSQP iterations of all attempts together (``None``: each
+        attempt's own cap, :data:`~.fast_solve.FAST_ATTEMPTS`).
     **osqp_settings
         Overrides of OSQP settings (the legacy preset's first attempt, or every chunk of the
         fast preset, e.g. ``rho``).
@@ -244,4 +248,5 @@ def solve_barrier_qp(
         warm_start=warm_start,
         row_keys=row_keys,
         overrides=dict(osqp_settings),
+        max_iterations=max_iterations,
     )

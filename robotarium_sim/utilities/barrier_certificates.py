@@ -102,8 +102,12 @@ from typing import TypeVar
 
 import numpy as np
 
+from robotarium_sim import validation
 from robotarium_sim.barriers.body_safe import BODY_RADIUS
-from robotarium_sim.barriers.body_safe_certificate import BodySafeUnicycleCertificate
+from robotarium_sim.barriers.body_safe_certificate import (
+    BODY_SAFE_MAX_ITERATIONS,
+    BodySafeUnicycleCertificate,
+)
 from robotarium_sim.barriers.certificate import (
     ProjectedUnicycleBarrierCertificate,
     SingleIntegratorBarrierCertificate,
@@ -483,6 +487,7 @@ def create_body_safe_unicycle_certificate(
     time_step: float = TIME_STEP,
     relax_infeasible: bool = True,
     relaxation_weight: float = 100.0,
+    max_iterations: int | None = BODY_SAFE_MAX_ITERATIONS,
 ) -> BodySafeUnicycleCertificate:
     """Body-safe, wheel-aware unicycle certificate ``f(dxu (2, N), poses (3, N)) -> (2, N)``.
 
@@ -527,7 +532,14 @@ def create_body_safe_unicycle_certificate(
         instead of braking.
     relaxation_weight : float
         Exact-penalty weight of the slacks when violated rows are relaxed.
+    max_iterations : int or None
+        Cap on the solver's iterations per call (bounds the time of a call in a packed
+        crowd); a QP left unfinished is answered by holding the robots of the rows the
+        solver's last iterate violates, so every row still holds. ``None``: the solver's own
+        caps (then an unfinished QP brakes every robot, as before the cap).
     """
+    if max_iterations is not None:
+        max_iterations = validation.count("max_iterations", max_iterations, positive=True)
     return BodySafeUnicycleCertificate(
         barrier_gain=barrier_gain,
         recovery_speed=recovery_speed,
@@ -545,4 +557,5 @@ def create_body_safe_unicycle_certificate(
         time_step=time_step,
         relax_infeasible=relax_infeasible,
         relaxation_weight=relaxation_weight,
+        max_iterations=max_iterations,
     )
