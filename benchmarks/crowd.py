@@ -17,7 +17,8 @@ README's loop runs: a single-integrator controller at the points 0.05 m ahead (g
 Per certificate call: median and p95 ms. Safety by the testbed's rule (collision iterations,
 (pair, step) events), PyBullet's body contacts, closest centres, all counted after the first
 2 s (in brackets: the whole run), and the longest time any robot spent in violation (safety
-report). Progress: the median distance to goal at the end of each 10 s period over its start.
+report); calls that braked every robot, and calls the body-safe certificate answered by
+holding some robots (its solver stopped unfinished). Progress: the median distance to goal at the end of each 10 s period over its start.
 
 OpenBLAS is pinned to one thread unless ``OPENBLAS_NUM_THREADS`` is set: on a busy 2-core
 machine its threads fight for the cores (the certificate's dense polishing step then took
@@ -120,6 +121,7 @@ class Outcome:
     progress: list[float] = field(default_factory=list)
     failures: int = 0
     relaxations: int = 0
+    holds: int = 0
 
     def row(self) -> str:
         ms = np.array(self.milliseconds)
@@ -128,7 +130,7 @@ class Outcome:
             f"| {self.name} | {self.n} | {np.median(ms):.1f} | {np.percentile(ms, 95):.1f} | "
             f"{self.collision_steps} ({self.all_collisions}) | {self.contacts} "
             f"({self.all_contacts}) | {self.closest:.3f} ({self.closest_all:.3f}) | "
-            f"{self.violation_seconds:.2f} | {progress} | {self.failures} |"
+            f"{self.violation_seconds:.2f} | {progress} | {self.failures} | {self.holds} |"
         )
 
 
@@ -198,6 +200,7 @@ def run(name: str, n: int, periods: int, backend: str, seed: int) -> Outcome:
     outcome.violation_seconds = max(report.robot_violation_seconds, default=0.0)
     outcome.failures = report.barrier_failures
     outcome.relaxations = int(getattr(certificate, "relaxations", 0))
+    outcome.holds = int(getattr(certificate, "holds", 0))
     return outcome
 
 
@@ -220,9 +223,9 @@ def main() -> None:
     print(
         "| certificate | N | median ms | p95 ms | collision iterations after 2 s (all) | "
         "contacts after 2 s (all) | closest centres after 2 s (all), m | "
-        "longest violation, s | median distance / start per period | brakes |"
+        "longest violation, s | median distance / start per period | brakes | holds |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for n in args.sizes:
         for name in args.pipelines:
             if name == "dense" and n != 50:

@@ -24,11 +24,12 @@ When the QP is infeasible
 
 When the solver stops unfinished: holding robots
     In a packed crowd the strict QP of a safe configuration (every right side >= 0, many of
-    them 0: pairs at the dead zone) can take ADMM thousands of iterations (3,000-12,000
-    measured at 200 robots on PyBullet, 0.2-0.7 s); braking every robot then stalls the
-    crowd, and the next cold solve is as hard. So the strict QP gets ``max_iterations``
-    (:data:`BODY_SAFE_MAX_ITERATIONS`), and when no iterate passed by then the answer is made
-    of the solver's last iterate (:func:`~robotarium_sim.barriers.body_safe.hold_until_feasible`):
+    them 0: pairs at the dead zone) can take ADMM more iterations than the solver's caps
+    (3,000-12,000 measured at 200 robots on PyBullet, against 2,000 warm then 4,000 cold);
+    braking every robot then stalls the crowd, and the next solve starts cold. So when no
+    iterate of the strict QP passed (within the solver's caps, or within ``max_iterations``
+    when given, which bounds the time of a call), the answer is made of the solver's last
+    iterate (:func:`~robotarium_sim.barriers.body_safe.hold_until_feasible`):
     every robot of a row it violates is held (rim speeds 0), again until no row is violated.
     As ``u = 0`` satisfies every row of that QP, this ends with an answer that satisfies
     every row to the tolerance, certified like any other; only optimality is given up. Such
@@ -58,11 +59,6 @@ from robotarium_sim.barriers.body_safe import (
 from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
 from robotarium_sim.barriers.liveness import DeadlockBreaker
 from robotarium_sim.barriers.solution import QPResult, WarmStart
-
-#: Default cap on the solver's iterations per call. Packed crowds of 200 on PyBullet pose QPs
-#: that ADMM needs 3,000-12,000 iterations for (about 200 rows at the dead zone's right side
-#: of 0); past the cap the call is answered by holding robots (module docstring).
-BODY_SAFE_MAX_ITERATIONS = 1000
 
 #: Rows of the answer with less slack than this (m/s) count as active for the liveness rule.
 ACTIVE_SLACK = 1e-5
