@@ -18,7 +18,8 @@ Per certificate call: median and p95 ms. Safety by the testbed's rule (collision
 (pair, step) events), PyBullet's body contacts, closest centres, all counted after the first
 2 s (in brackets: the whole run), and the longest time any robot spent in violation (safety
 report); calls that braked every robot, and calls the body-safe certificate answered by
-holding some robots (its solver stopped unfinished). Progress: the median distance to goal at the end of each 10 s period over its start.
+holding some robots (its solver stopped unfinished). Progress: the median distance to goal at
+the end of each 10 s period over its start.
 
 OpenBLAS is pinned to one thread unless ``OPENBLAS_NUM_THREADS`` is set: on a busy 2-core
 machine its threads fight for the cores (the certificate's dense polishing step then took
@@ -26,6 +27,7 @@ several times longer).
 
     python benchmarks/crowd.py                      # N = 50, 100, 200 on PyBullet
     python benchmarks/crowd.py --sizes 100 --periods 2 --backend kinematic
+    python benchmarks/crowd.py --sizes 200 --pipelines body_safe --max-iterations 500 1000
 """
 
 from __future__ import annotations
@@ -83,9 +85,9 @@ def controller(points: np.ndarray, goals: np.ndarray) -> np.ndarray:
     return dxi * np.minimum(1.0, SPEED / np.maximum(norms, 1e-9))
 
 
-def body_safe_pipeline() -> tuple[Step, object]:
+def body_safe_pipeline(max_iterations: int | None = None) -> tuple[Step, object]:
     si_to_uni, uni_to_si = create_si_to_uni_mapping()
-    certificate = create_body_safe_unicycle_certificate()
+    certificate = create_body_safe_unicycle_certificate(max_iterations=max_iterations)
 
     def step(x: np.ndarray, goals: np.ndarray) -> np.ndarray:
         return certificate(si_to_uni(controller(uni_to_si(x), goals), x), x)
@@ -141,11 +143,14 @@ def closest_centres(x: np.ndarray) -> float:
     return float(distances[:, 1].min())
 
 
-def run(name: str, n: int, periods: int, backend: str, seed: int) -> Outcome:
-    """``periods`` goal periods of the pipeline ``name`` for ``n`` robots."""
+def run(
+    name: str, n: int, periods: int, backend: str, seed: int, max_iterations: int | None = None
+) -> Outcome:
+    """``periods`` goal periods of the pipeline ``name`` for ``n`` robots (``max_iterations``:
+    the body-safe certificate's cap)."""
     certificate: object | None = None
     if name == "body_safe":
-        step, certificate = body_safe_pipeline()
+        step, certificate = body_safe_pipeline(max_iterations)
     elif name == "si":
         certificate = create_single_integrator_barrier_certificate_with_boundary(solver="osqp")
         step = si_pipeline(certificate)  # type: ignore[arg-type]
@@ -213,6 +218,13 @@ def main() -> None:
     parser.add_argument(
         "--pipelines", nargs="+", default=["body_safe", "si", "dense"], help="which to run"
     )
+    parser.add_argument(
+        "--max-iterations",
+        type=int,
+        nargs="+",
+        default=[None],
+        help="the body-safe certificate's iteration caps to run (default: its own, none)",
+    )
     args = parser.parse_args()
     load = os.getloadavg()
     print(
@@ -230,8 +242,11 @@ def main() -> None:
         for name in args.pipelines:
             if name == "dense" and n != 50:
                 continue
-            outcome = run(name, n, args.periods, args.backend, args.seed)
-            print(outcome.row(), flush=True)
+            for cap in args.max_iterations if name == "body_safe" else [None]:
+                outcome = run(name, n, args.periods, args.backend, args.seed, cap)
+                if cap is not None:
+                    outcome.name = f"{name} (max_iterations {cap})"
+                print(outcome.row(), flush=True)
             if outcome.relaxations:
                 print(f"  ({name} relaxed {outcome.relaxations} calls)")
     print(

@@ -24,13 +24,14 @@ When the QP is infeasible
 
 When the solver stops unfinished: holding robots
     In a packed crowd the strict QP of a safe configuration (every right side >= 0, many of
-    them 0: pairs at the dead zone) can take ADMM more iterations than the solver's caps
-    (3,000-12,000 measured at 200 robots on PyBullet, against 2,000 warm then 4,000 cold);
-    braking every robot then stalls the crowd, and the next solve starts cold. So when no
-    iterate of the strict QP passed (within the solver's caps, or within ``max_iterations``
-    when given, which bounds the time of a call), the answer is made of the solver's last
-    iterate (:func:`~robotarium_sim.barriers.body_safe.hold_until_feasible`):
-    every robot of a row it violates is held (rim speeds 0), again until no row is violated.
+    them 0: pairs at the dead zone) can take ADMM more iterations than a 33 ms step allows
+    (3,000-12,000 measured at 200 robots on PyBullet); braking every robot then stalls the
+    crowd, and the next solve starts cold. So the strict QP gets ``max_iterations``
+    (:data:`BODY_SAFE_MAX_ITERATIONS` by default; ``None``: the solver's own caps, 2,000 warm
+    then 4,000 cold), and when no iterate passed within them the answer is made of the
+    solver's last iterate
+    (:func:`~robotarium_sim.barriers.body_safe.hold_until_feasible`): every robot of a row
+    it violates is held (rim speeds 0), again until no row is violated.
     As ``u = 0`` satisfies every row of that QP, this ends with an answer that satisfies
     every row to the tolerance, certified like any other; only optimality is given up. Such
     calls are counted in ``holds`` (robots in ``held_robot_steps``) and warned once
@@ -59,6 +60,12 @@ from robotarium_sim.barriers.body_safe import (
 from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
 from robotarium_sim.barriers.liveness import DeadlockBreaker
 from robotarium_sim.barriers.solution import QPResult, WarmStart
+
+#: Default cap on the solver's iterations for the strict QP: a call must fit in the testbed's
+#: 33 ms step. Measured (benchmarks/crowd.py, 200 robots on PyBullet, a busy machine): p95
+#: 36 ms per call at 400, 50 ms at 700, 66 ms at 1,000, 447 ms without a cap (up to 6,000
+#: iterations); the crowd's progress is the same within 0.05 (it is jammed, README).
+BODY_SAFE_MAX_ITERATIONS = 400
 
 #: Rows of the answer with less slack than this (m/s) count as active for the liveness rule.
 ACTIVE_SLACK = 1e-5

@@ -104,7 +104,10 @@ import numpy as np
 
 from robotarium_sim import validation
 from robotarium_sim.barriers.body_safe import BODY_RADIUS
-from robotarium_sim.barriers.body_safe_certificate import BodySafeUnicycleCertificate
+from robotarium_sim.barriers.body_safe_certificate import (
+    BODY_SAFE_MAX_ITERATIONS,
+    BodySafeUnicycleCertificate,
+)
 from robotarium_sim.barriers.certificate import (
     ProjectedUnicycleBarrierCertificate,
     SingleIntegratorBarrierCertificate,
@@ -484,7 +487,7 @@ def create_body_safe_unicycle_certificate(
     time_step: float = TIME_STEP,
     relax_infeasible: bool = True,
     relaxation_weight: float = 100.0,
-    max_iterations: int | None = None,
+    max_iterations: int | None = BODY_SAFE_MAX_ITERATIONS,
 ) -> BodySafeUnicycleCertificate:
     """Body-safe, wheel-aware unicycle certificate ``f(dxu (2, N), poses (3, N)) -> (2, N)``.
 
@@ -530,11 +533,13 @@ def create_body_safe_unicycle_certificate(
     relaxation_weight : float
         Exact-penalty weight of the slacks when violated rows are relaxed.
     max_iterations : int or None
-        Cap on the solver's iterations per call, to bound the time of a call in a packed
-        crowd (``None``, default: the solver's own caps). A QP left unfinished either way is
-        answered by holding the robots of the rows the solver's last iterate violates, so
-        every row still holds; more holds with a lower cap (200 robots on PyBullet, 30 s:
-        89 calls held with no cap, 271 with 2,000, 481 with 1,000).
+        Cap on the solver's iterations per call of the strict QP (default 400), so that a
+        call fits in the testbed's 33 ms step even in a packed crowd of 200; ``None``: the
+        solver's own caps (2,000 warm, then 4,000 cold; offline runs that want the optimum
+        every time). A QP left unfinished either way is answered by holding the robots of
+        the rows the solver's last iterate violates, so every row still holds
+        (``benchmarks/crowd.py --max-iterations`` measures the trade: more holds, shorter
+        calls).
     """
     if max_iterations is not None:
         max_iterations = validation.count("max_iterations", max_iterations, positive=True)
