@@ -19,7 +19,7 @@ import numpy as np
 
 from robotarium_sim import validation
 from robotarium_sim.sensors.geometry import ray_circle_distances, ray_segment_distances
-from robotarium_sim.utilities.misc import as_generator
+from robotarium_sim.utilities.pose_draws import as_generator
 
 #: What ``rng`` accepts: None (numpy's global state, as the reference), an integer seed, a
 #: Generator, or a legacy RandomState.

@@ -173,9 +173,9 @@ def heading_error_velocities(
     """
     theta = poses[2]
     if reverse:
-        off = _wrap_angle(np.arctan2(dxi[1], dxi[0]) - theta)
+        off = wrap_to_pi(np.arctan2(dxi[1], dxi[0]) - theta)
         backwards = ~((off > -np.pi / 2) & (off < np.pi / 2))
-        theta = np.where(backwards, _wrap_angle(theta + np.pi), theta)
+        theta = np.where(backwards, wrap_to_pi(theta + np.pi), theta)
     c, s = np.cos(theta), np.sin(theta)
     along = c * dxi[0] + s * dxi[1]
     v = gain * along
@@ -185,7 +185,8 @@ def heading_error_velocities(
     return np.vstack((v, w))
 
 
-def _wrap_angle(angle: np.ndarray) -> np.ndarray:
+def wrap_to_pi(angle: np.ndarray) -> np.ndarray:
+    """Angles wrapped to ``[-pi, pi]`` (the rps wrap, ``arctan2(sin, cos)``)."""
     return np.arctan2(np.sin(angle), np.cos(angle))
 
 

@@ -3,23 +3,23 @@
 Exactly the reference module's public functions plus what its star import gives scripts (it
 starts with ``from rps.utilities.transformations import *``: the V2.0.0 mappings and ``np``).
 The pose and unicycle controllers are the shared ones of
-:mod:`robotarium_sim.utilities.controllers` (V2.0.0-only names);
+:mod:`robotarium_sim.utilities.controllers_v2` (V2.0.0-only names);
 :func:`create_si_position_controller` is defined here because its V2.0.0 defaults (gains 0.8)
 differ from the classic ones (1).
 """
 
 from __future__ import annotations
 
+from robotarium_sim.utilities.controller_laws import Controller
 from robotarium_sim.utilities.controllers import (
-    Controller,
+    create_si_position_controller as _classic_si_position_controller,
+)
+from robotarium_sim.utilities.controllers_v2 import (
     create_pose_controller_clf,
     create_pose_controller_hybrid,
     create_pose_parking_controller_clf,
     create_pose_parking_controller_hybrid,
     create_uni_position_controller,
-)
-from robotarium_sim.utilities.controllers import (
-    create_si_position_controller as _classic_si_position_controller,
 )
 from robotarium_sim.v2.utilities.transformations import (
     create_si_to_uni_dynamics,

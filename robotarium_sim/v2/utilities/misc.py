@@ -25,13 +25,13 @@ from robotarium_sim.constants import ARENA
 from robotarium_sim.utilities.misc import (
     create_at_pose,
     create_at_position,
-    figure_of,
     generate_initial_poses,
     generate_random_poses,
     generate_random_positions,
     unique_filename,
 )
 from robotarium_sim.utilities.misc import rotation_matrix as _rotations_first
+from robotarium_sim.utilities.plot_sizes import figure_of
 
 __all__ = [
     "NDArray",
