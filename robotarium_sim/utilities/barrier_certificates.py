@@ -52,6 +52,8 @@ wheel_radius=0.016, projection_distance=0.05, barrier_gain=150, safety_radius=0.
 boundary_points=[-1.6, 1.6, -1.0, 1.0]``)
     Plus walls on the projected points (``r / 2`` inside, no disturbance margin).
 
+The two differential-drive functions are defined in
+:mod:`robotarium_sim.utilities.wheel_certificates` and re-exported here.
 ``rps.utilities.barrier_certificates2.create_robust_barriers`` is the differential-drive
 certificate again (:mod:`robotarium_sim.utilities.barrier_certificates2`).
 
@@ -98,8 +100,6 @@ transformations (``create_si_to_uni_mapping``, ...) and ``np``, as the reference
 
 from __future__ import annotations
 
-from typing import TypeVar
-
 import numpy as np
 
 from robotarium_sim.barriers.body_safe import BODY_RADIUS
@@ -107,12 +107,14 @@ from robotarium_sim.barriers.body_safe_certificate import BodySafeUnicycleCertif
 from robotarium_sim.barriers.certificate import (
     ProjectedUnicycleBarrierCertificate,
     SingleIntegratorBarrierCertificate,
-    WheelSpaceUnicycleBarrierCertificate,
     checked_gain,
+    solved_as,
 )
 from robotarium_sim.barriers.failures import BarrierFailureWarning
 from robotarium_sim.barriers.min_change import solve_min_change_qp
-from robotarium_sim.barriers.reference_solve import checked_qp_solver
+from robotarium_sim.barriers.wheel_certificate import (
+    WheelSpaceUnicycleBarrierCertificate as WheelSpaceUnicycleBarrierCertificate,
+)
 from robotarium_sim.constants import (
     ARENA,
     BASE_LENGTH,
@@ -129,6 +131,10 @@ from robotarium_sim.utilities.transformations import (
     create_si_to_uni_dynamics_with_backwards_motion,
     create_si_to_uni_mapping,
     create_uni_to_si_dynamics,
+)
+from robotarium_sim.utilities.wheel_certificates import (
+    create_unicycle_differential_drive_barrier_certificate,
+    create_unicycle_differential_drive_barrier_certificate_with_boundary,
 )
 from robotarium_sim.v2.utilities.barrier_certificates import (
     create_si_barrier_certificate,
@@ -159,10 +165,6 @@ __all__ = [
     "np",
 ]
 
-CertificateT = TypeVar(
-    "CertificateT", SingleIntegratorBarrierCertificate, WheelSpaceUnicycleBarrierCertificate
-)
-
 #: The arena ``[xmin, xmax, ymin, ymax]``; a tuple so that no default can be mutated.
 DEFAULT_BOUNDARY = ARENA
 
@@ -190,15 +192,7 @@ def _si(
         box=bound_components,
         unsafe_barrier_gain=unsafe_barrier_gain,
     )
-    return _solved_as(certificate, solver)
-
-
-def _solved_as(certificate: CertificateT, solver: str) -> CertificateT:
-    """``certificate`` solving with ``solver``; with cvxopt, as the classic reference reads
-    cvxopt's answer: its last iterate, whatever the status."""
-    certificate.solver = checked_qp_solver(solver)
-    certificate.accept_unconverged = True
-    return certificate
+    return solved_as(certificate, solver)
 
 
 def _projected(
@@ -396,75 +390,6 @@ def create_unicycle_barrier_certificate2(
     )
 
 
-def create_unicycle_differential_drive_barrier_certificate(
-    max_num_obstacle_points: int = 100,
-    max_num_robots: int = 30,
-    disturbance: float = 5,
-    wheel_vel_limit: float = 12.5,
-    base_length: float = 0.105,
-    wheel_radius: float = 0.016,
-    projection_distance: float = 0.05,
-    barrier_gain: float = 150,
-    safety_radius: float = 0.17,
-) -> WheelSpaceUnicycleBarrierCertificate:
-    """Certificate ``f(dxu (2, N), poses (3, N), obstacles=np.empty(0)) -> dxu_safe (2, N)``
-    on wheel speeds, robust to a wheel-speed ``disturbance`` (module docstring)."""
-    return WheelSpaceUnicycleBarrierCertificate(
-        barrier_gain=barrier_gain,
-        safety_radius=safety_radius,
-        projection_distance=projection_distance,
-        magnitude_limit=None,
-        boundary_points=None,
-        wheel_radius=wheel_radius,
-        base_length=base_length,
-        wheel_velocity_limit=wheel_vel_limit,
-        disturbance=disturbance,
-        name="create_unicycle_differential_drive_barrier_certificate",
-        max_num_robots=max_num_robots,
-        max_num_obstacle_points=max_num_obstacle_points,
-    )
-
-
-def create_unicycle_differential_drive_barrier_certificate_with_boundary(
-    max_num_obstacle_points: int = 100,
-    max_num_robots: int = 30,
-    disturbance: float = 5,
-    wheel_vel_limit: float = 12.5,
-    base_length: float = 0.105,
-    wheel_radius: float = 0.016,
-    projection_distance: float = 0.05,
-    barrier_gain: float = 150,
-    safety_radius: float = 0.17,
-    boundary_points: object = DEFAULT_BOUNDARY,
-    *,
-    solver: str = "cvxopt",
-) -> WheelSpaceUnicycleBarrierCertificate:
-    """As :func:`create_unicycle_differential_drive_barrier_certificate`, plus walls
-    ``boundary_points`` the projected points stay ``safety_radius / 2`` inside.
-
-    ``solver`` (keyword-only): ``"cvxopt"`` (default), the reference's loose cvxopt solve of
-    the complete QP (this one release function solves with cvxopt, the one without boundary
-    with quadprog); ``"osqp"``, opt-in, the verified optimum.
-    """
-    return _solved_as(
-        WheelSpaceUnicycleBarrierCertificate(
-            barrier_gain=barrier_gain,
-            safety_radius=safety_radius,
-            projection_distance=projection_distance,
-            magnitude_limit=None,
-            boundary_points=boundary_points,
-            wheel_radius=wheel_radius,
-            base_length=base_length,
-            wheel_velocity_limit=wheel_vel_limit,
-            disturbance=disturbance,
-            name="create_unicycle_differential_drive_barrier_certificate_with_boundary",
-            max_num_robots=max_num_robots,
-            max_num_obstacle_points=max_num_obstacle_points,
-        ),
-        solver,
-    )
-
-
 def create_body_safe_unicycle_certificate(
     *,
     barrier_gain: float = 5.0,
@@ -528,6 +453,7 @@ def create_body_safe_unicycle_certificate(
     relaxation_weight : float
         Exact-penalty weight of the slacks when violated rows are relaxed.
     """
+    # Long for its docstring (sixteen keywords, each documented); the body is one constructor.
     return BodySafeUnicycleCertificate(
         barrier_gain=barrier_gain,
         recovery_speed=recovery_speed,

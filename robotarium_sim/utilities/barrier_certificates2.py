@@ -12,7 +12,7 @@ reference returns ``[]`` where we return an empty ``(2, 0)`` array.
 
 from __future__ import annotations
 
-from robotarium_sim.barriers.certificate import WheelSpaceUnicycleBarrierCertificate
+from robotarium_sim.barriers.wheel_certificate import WheelSpaceUnicycleBarrierCertificate
 
 __all__ = ["create_robust_barriers"]
 
