@@ -30,17 +30,20 @@ exact unicycle) and on this project's 2-core machine:
 
 Measured at rest for 10 s (303 steps, headings 0, pi, -2, 1): poses move by 3e-9 m and 2e-8
 rad; 1 s after a stop from 0.2 m/s, by 5e-7 m over the next 10 s.
+
+The world (server, engine settings, grounds, URDF loading, obstacle boxes, collision groups) is
+built by :mod:`~robotarium_sim.backends.pybullet_world`; the distance rays' batches and
+corrections are :mod:`~robotarium_sim.backends.pybullet_rays`; the class here steps the physics
+and answers the backend protocol's queries (poses, contacts, wheel angles, body motion, rays).
 """
 
 from __future__ import annotations
 
 import math
-import os
-import sys
-import warnings
 
 import numpy as np
 
+from robotarium_sim.backends import pybullet_rays, pybullet_world
 from robotarium_sim.backends.base import BodyMotion, RayHits, closed_error
 from robotarium_sim.backends.kinematic import (
     check_initial_poses,
@@ -49,15 +52,16 @@ from robotarium_sim.backends.kinematic import (
     wrap_angle,
 )
 from robotarium_sim.backends.pybullet_import import pybullet
-from robotarium_sim.constants import TIME_STEP
-from robotarium_sim.model import urdf_path
-from robotarium_sim.robots import RobotSpec, robot_spec
-from robotarium_sim.sensors.geometry import (
-    ray_circle_distances,
-    ray_segment_distances,
-    segment_crossings,
-    segment_point_distances,
+from robotarium_sim.backends.pybullet_world import (
+    BODY_GROUP,
+    GROUND_GROUP,
+    OBSTACLE_GROUP,
+    WHEEL_GROUND_GROUP,
+    WHEEL_GROUP,
 )
+from robotarium_sim.constants import TIME_STEP
+from robotarium_sim.robots import RobotSpec, robot_spec
+from robotarium_sim.sensors.geometry import segment_point_distances
 
 #: Physics substeps per control step (0.033 s / 2 = 16.5 ms each).
 DEFAULT_SUBSTEPS = 2
@@ -69,53 +73,14 @@ DEFAULT_TILT_DAMPING = 0.005
 #: Bound on each wheel motor's torque, N m: about 6 N at the ground, more than friction allows,
 #: so wheel speed changes take a few milliseconds.
 DEFAULT_MOTOR_TORQUE = 0.1
-#: m/s^2.
-GRAVITY = 9.81
-#: Friction of the ground; PyBullet multiplies it with each link's (wheels 1.2, body 0).
-GROUND_FRICTION = 1.0
-#: Engine settings besides time step and iterations; see the module notes.
-ENGINE_PARAMETERS: dict[str, float] = {
-    "contactBreakingThreshold": 0.001,
-    "solverResidualThreshold": 0.0,
-    "enableConeFriction": 0,
-    "deterministicOverlappingPairs": 1,
-}
-URDF_FLAGS = (
-    pybullet.URDF_ENABLE_CACHED_GRAPHICS_SHAPES
-    | pybullet.URDF_USE_INERTIA_FROM_FILE
-    | pybullet.URDF_USE_IMPLICIT_CYLINDER
-)
-#: Joint names of the wheels in the URDF, left first.
-WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
-#: Radius of the sphere the wheels roll on, m (see the module notes).
-WHEEL_GROUND_RADIUS = 1.0e7
-#: How deep a wheel sinks into its ground at rest, m; robots are placed there, so that their
-#: first contact exists from the first substep (a sphere touching at exactly zero distance
-#: makes none, and the robot would fall 2.6 mm before it lands).
-REST_PENETRATION = 1.0e-5
-
-# Collision groups: wheels touch only their ground sphere; bodies and casters touch the plane
-# and other bodies.
-_GROUND, _WHEEL, _BODY, _WHEEL_GROUND = 1, 2, 4, 8
-# Obstacles touch bodies only (a bit of their own, clear of the ground groups). A ray's own
-# group is Bullet's default (1), which an object's mask must contain for the ray to see it.
-_OBSTACLE = 16
-_RAY_GROUP = 1
+# Settings of the world (pybullet_world), importable from here as before.
+OBSTACLE_HEIGHT = pybullet_world.OBSTACLE_HEIGHT
+OBSTACLE_THICKNESS = pybullet_world.OBSTACLE_THICKNESS
+REST_PENETRATION = pybullet_world.REST_PENETRATION
+WHEEL_GROUND_RADIUS = pybullet_world.WHEEL_GROUND_RADIUS
 # Pose points closer than this plus twice the collider offset are asked about contact; a body
 # tilted onto a caster reaches a little beyond its radius.
 _CANDIDATE_MARGIN = 0.02
-#: Obstacles are boxes this thick (m) and tall, centred on their segment; robots' bodies hit
-#: their faces, and rays that hit a face are measured on to the segment itself.
-OBSTACLE_THICKNESS = 0.01
-OBSTACLE_HEIGHT = 0.15
-# PyBullet refuses larger ray batches.
-_MAX_RAYS_PER_BATCH = 16384
-
-
-def _display_available() -> bool:
-    if sys.platform.startswith("linux"):
-        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    return True
 
 
 class PyBulletBackend:
@@ -197,7 +162,7 @@ class PyBulletBackend:
         self.tilt_damping: float = float(tilt_damping)
         self.gui: bool = False
 
-        self._client = self._connect(gui)
+        self._client, self.gui = pybullet_world.connect(gui)
         try:
             self._build(poses)
         except BaseException:
@@ -208,32 +173,18 @@ class PyBulletBackend:
 
     def _build(self, poses: np.ndarray) -> None:
         cid = self._client
-        pybullet.resetSimulation(physicsClientId=cid)
-        # Substeps are stepped one by one (numSubSteps=0), so each control step advances the
-        # physics by exactly substeps * fixedTimeStep.
-        pybullet.setPhysicsEngineParameter(
-            fixedTimeStep=self.time_step / self.substeps,
-            numSubSteps=0,
-            numSolverIterations=self.solver_iterations,
-            physicsClientId=cid,
-            **ENGINE_PARAMETERS,
-        )
-        pybullet.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=cid)
+        pybullet_world.configure_engine(cid, self.time_step, self.substeps, self.solver_iterations)
         if self.gui:
             pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
-        self._ground = self._make_ground(cid)
-        self._wheel_ground = self._make_wheel_ground(cid)
-        self._robots = self._load_robots(cid, poses, self.robot)
+        self._ground = pybullet_world.make_ground(cid)
+        self._wheel_ground = pybullet_world.make_wheel_ground(cid)
+        self._robots = pybullet_world.load_robots(cid, poses, self.robot)
         first = self._robots[0]
-        names = [
-            pybullet.getJointInfo(first, j, physicsClientId=cid)[1].decode()
-            for j in range(pybullet.getNumJoints(first, physicsClientId=cid))
-        ]
-        self._joints = [names.index(name) for name in WHEEL_JOINTS]
+        self._joints = pybullet_world.wheel_joint_indices(cid, first)
         for body in self._robots:
             for joint in self._joints:
                 pybullet.setCollisionFilterGroupMask(
-                    body, joint, _WHEEL, _WHEEL_GROUND, physicsClientId=cid
+                    body, joint, WHEEL_GROUP, WHEEL_GROUND_GROUP, physicsClientId=cid
                 )
         # PyBullet reports a base at its centre of mass; this is where that sits in the base
         # link's frame, whose origin is the pose point (all robots share the model).
@@ -244,109 +195,6 @@ class PyBulletBackend:
         self._apply(np.zeros((2, self.number_of_robots)))
         if self.gui:
             pybullet.configureDebugVisualizer(pybullet.COV_ENABLE_RENDERING, 1, physicsClientId=cid)
-
-    def _connect(self, gui: bool) -> int:
-        if gui:
-            if _display_available():
-                try:
-                    cid = pybullet.connect(pybullet.GUI)
-                except pybullet.error as exc:
-                    warnings.warn(
-                        f"gui=True but PyBullet's viewer did not open ({exc}); using DIRECT",
-                        RuntimeWarning,
-                        stacklevel=3,
-                    )
-                else:
-                    if cid >= 0:
-                        self.gui = True
-                        return cid
-            else:
-                warnings.warn(
-                    "gui=True but no display is available; using PyBullet DIRECT",
-                    RuntimeWarning,
-                    stacklevel=3,
-                )
-        cid = pybullet.connect(pybullet.DIRECT)
-        if cid < 0:
-            raise RuntimeError("could not start a PyBullet physics server")
-        return cid
-
-    @staticmethod
-    def _make_ground(cid: int) -> int:
-        shape = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=cid)
-        visual = pybullet.createVisualShape(
-            pybullet.GEOM_BOX,
-            halfExtents=[2.0, 1.4, 0.0005],
-            rgbaColor=[0.92, 0.92, 0.92, 1.0],
-            visualFramePosition=[0.0, 0.0, -0.0005],
-            physicsClientId=cid,
-        )
-        ground = pybullet.createMultiBody(
-            baseMass=0.0,
-            baseCollisionShapeIndex=shape,
-            baseVisualShapeIndex=visual,
-            physicsClientId=cid,
-        )
-        pybullet.changeDynamics(
-            ground,
-            -1,
-            lateralFriction=GROUND_FRICTION,
-            rollingFriction=0.0,
-            spinningFriction=0.0,
-            restitution=0.0,
-            physicsClientId=cid,
-        )
-        pybullet.setCollisionFilterGroupMask(ground, -1, _GROUND, _BODY, physicsClientId=cid)
-        return ground
-
-    @staticmethod
-    def _make_wheel_ground(cid: int) -> int:
-        """The sphere the wheels roll on, its top at z = 0 (see the module notes)."""
-        shape = pybullet.createCollisionShape(
-            pybullet.GEOM_SPHERE, radius=WHEEL_GROUND_RADIUS, physicsClientId=cid
-        )
-        ground = pybullet.createMultiBody(
-            baseMass=0.0,
-            baseCollisionShapeIndex=shape,
-            basePosition=[0.0, 0.0, -WHEEL_GROUND_RADIUS],
-            physicsClientId=cid,
-        )
-        pybullet.changeDynamics(
-            ground,
-            -1,
-            lateralFriction=GROUND_FRICTION,
-            rollingFriction=0.0,
-            spinningFriction=0.0,
-            restitution=0.0,
-            physicsClientId=cid,
-        )
-        pybullet.setCollisionFilterGroupMask(ground, -1, _WHEEL_GROUND, _WHEEL, physicsClientId=cid)
-        return ground
-
-    @staticmethod
-    def _load_robots(cid: int, poses: np.ndarray, robot: RobotSpec) -> list[int]:
-        urdf = str(urdf_path(robot.urdf))
-        robots = []
-        for x, y, theta in poses.T.tolist():
-            body = pybullet.loadURDF(
-                urdf,
-                basePosition=[x, y, robot.wheel_radius - REST_PENETRATION],
-                baseOrientation=pybullet.getQuaternionFromEuler([0.0, 0.0, theta]),
-                flags=URDF_FLAGS,
-                physicsClientId=cid,
-            )
-            # A sleeping body would ignore new wheel targets.
-            pybullet.changeDynamics(
-                body,
-                -1,
-                activationState=pybullet.ACTIVATION_STATE_DISABLE_SLEEPING,
-                physicsClientId=cid,
-            )
-            pybullet.setCollisionFilterGroupMask(
-                body, -1, _BODY, _GROUND | _BODY, physicsClientId=cid
-            )
-            robots.append(body)
-        return robots
 
     # -- Backend protocol ---------------------------------------------------------------------
 
@@ -500,14 +348,22 @@ class PyBulletBackend:
         distance = np.full(count, np.inf)
         uid = np.full(count, -1, dtype=np.int64)
         near = np.zeros(count)
-        far = np.minimum(self._first_meeting_in_plane(base, unit, length, owner) + 0.02, length)
+        if self._poses is None:
+            self._poses = self._read_poses()
+        nearest = pybullet_rays.first_meeting_in_plane(
+            self._poses, self.robot, self._segments, base, unit, length, owner
+        )
+        far = np.minimum(nearest + 0.02, length)
         pending = np.arange(count)
-        robot_of, obstacle_of = self._body_tables()
+        robot_of, obstacle_of = pybullet_rays.body_tables(
+            self._robots, self._obstacle_bodies, self._obstacle_index
+        )
         for _ in range(6):  # at most: to the estimate, past the own body, on to the end
             if not pending.size:
                 break
             lo, hi = near[pending], far[pending]
-            hit_uid, fraction = self._ray_batch(
+            hit_uid, fraction = pybullet_rays.ray_batch(
+                self._client,
                 base[pending] + lo[:, None] * unit[pending],
                 base[pending] + hi[:, None] * unit[pending],
             )
@@ -526,76 +382,10 @@ class PyBulletBackend:
             pending = pending[own | onward]
         robot = np.where(uid >= 0, robot_of[np.maximum(uid, 0)], -1)
         obstacle = np.where(uid >= 0, obstacle_of[np.maximum(uid, 0)], -1)
-        distance, obstacle = self._onto_segments(base, unit, length, distance, obstacle)
-        return RayHits(distance=distance, robot=robot, obstacle=obstacle)
-
-    def _first_meeting_in_plane(
-        self, origins: np.ndarray, unit: np.ndarray, length: float, owner: np.ndarray
-    ) -> np.ndarray:
-        """Per ray, the distance to the nearest other robot's disc (a little widened) or
-        segment in the plane, from the poses; ``inf`` where none lies within ``length``."""
-        if self._poses is None:
-            self._poses = self._read_poses()
-        heading = np.vstack((np.cos(self._poses[2]), np.sin(self._poses[2])))
-        centres = (self._poses[:2] + self.robot.collider_offset * heading).T
-        start, rays = origins[:, :2], length * unit[:, :2]
-        to_robots = ray_circle_distances(start, rays, centres, 0.5 * self.robot.diameter + 0.005)
-        to_robots[np.arange(len(owner)), owner] = np.inf
-        nearest = to_robots.min(axis=1)
-        if len(self._segments):
-            nearest = np.minimum(nearest, ray_segment_distances(start, rays, self._segments).min(1))
-        return nearest
-
-    def _ray_batch(self, starts: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Object ids (``-1`` none) and hit fractions of rays ``(K, 3)`` -> ``(K, 3)``."""
-        ids, fractions = [], []
-        for first in range(0, len(starts), _MAX_RAYS_PER_BATCH):
-            results = pybullet.rayTestBatch(
-                starts[first : first + _MAX_RAYS_PER_BATCH].tolist(),
-                ends[first : first + _MAX_RAYS_PER_BATCH].tolist(),
-                collisionFilterMask=_BODY | _OBSTACLE,
-                physicsClientId=self._client,
-            )
-            ids.extend(result[0] for result in results)
-            fractions.extend(result[2] for result in results)
-        return np.array(ids, dtype=np.int64), np.array(fractions, dtype=np.float64)
-
-    def _body_tables(self) -> tuple[np.ndarray, np.ndarray]:
-        """Robot index and obstacle (segment) index by PyBullet body id, ``-1`` for others."""
-        size = max([*self._robots, *self._obstacle_bodies, 0]) + 1
-        robot_of = np.full(size, -1, dtype=np.int64)
-        robot_of[self._robots] = np.arange(len(self._robots))
-        obstacle_of = np.full(size, -1, dtype=np.int64)
-        obstacle_of[self._obstacle_bodies] = self._obstacle_index
-        return robot_of, obstacle_of
-
-    def _onto_segments(
-        self,
-        origins: np.ndarray,
-        unit: np.ndarray,
-        length: float,
-        distance: np.ndarray,
-        obstacle: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Measure rays that hit an obstacle's face on to its segment (see :meth:`cast_rays`)."""
-        rays = np.flatnonzero(obstacle >= 0)
-        if not rays.size:
-            return distance, obstacle
-        segments = self._segments[obstacle[rays]]
-        # Look far along the ray: at a glancing hit the segment lies well past the face.
-        reach = 1e3
-        along = reach * segment_crossings(
-            origins[rays, :2], reach * unit[rays, :2], segments[:, 0], segments[:, 1]
+        distance, obstacle = pybullet_rays.onto_segments(
+            self._segments, base, unit, length, distance, obstacle
         )
-        # No crossing: the ray clipped the box's end (or a corner); the face distance stands.
-        crossed = np.isfinite(along)
-        beyond = crossed & (along > length)
-        distance = distance.copy()
-        obstacle = obstacle.copy()
-        distance[rays[crossed & ~beyond]] = along[crossed & ~beyond]
-        distance[rays[beyond]] = np.inf
-        obstacle[rays[beyond]] = -1
-        return distance, obstacle
+        return RayHits(distance=distance, robot=robot, obstacle=obstacle)
 
     def add_obstacles(self, segments: np.ndarray, solid: bool = True) -> None:
         """Add each segment ``(M, 2, 2)`` as a static box :data:`OBSTACLE_THICKNESS` thick and
@@ -608,37 +398,20 @@ class PyBulletBackend:
         first = len(self._segments)
         self._segments = np.concatenate((self._segments, segments))
         for m, (a, b) in enumerate(segments):
-            span = float(np.hypot(*(b - a)))
-            if not span > 1e-9:
+            body = pybullet_world.obstacle_box(cid, a, b, solid)
+            if body is None:
                 continue
-            half = [0.5 * span, 0.5 * OBSTACLE_THICKNESS, 0.5 * OBSTACLE_HEIGHT]
-            middle = 0.5 * (a + b)
-            yaw = math.atan2(b[1] - a[1], b[0] - a[0])
-            body = pybullet.createMultiBody(
-                baseMass=0.0,
-                baseCollisionShapeIndex=pybullet.createCollisionShape(
-                    pybullet.GEOM_BOX, halfExtents=half, physicsClientId=cid
-                ),
-                baseVisualShapeIndex=pybullet.createVisualShape(
-                    pybullet.GEOM_BOX,
-                    halfExtents=half,
-                    rgbaColor=[0.5, 0.5, 0.5, 1.0],
-                    physicsClientId=cid,
-                ),
-                basePosition=[middle[0], middle[1], 0.5 * OBSTACLE_HEIGHT],
-                baseOrientation=pybullet.getQuaternionFromEuler([0.0, 0.0, yaw]),
-                physicsClientId=cid,
-            )
-            pybullet.changeDynamics(body, -1, restitution=0.0, physicsClientId=cid)
-            mask = (_BODY | _RAY_GROUP) if solid else _RAY_GROUP
-            pybullet.setCollisionFilterGroupMask(body, -1, _OBSTACLE, mask, physicsClientId=cid)
             self._obstacle_bodies.append(body)
             self._obstacle_index.append(first + m)
             self._solid.append(bool(solid))
         if solid:
             for body in self._robots:
                 pybullet.setCollisionFilterGroupMask(
-                    body, -1, _BODY, _GROUND | _BODY | _OBSTACLE, physicsClientId=cid
+                    body,
+                    -1,
+                    BODY_GROUP,
+                    GROUND_GROUP | BODY_GROUP | OBSTACLE_GROUP,
+                    physicsClientId=cid,
                 )
 
     def obstacle_contacts(self) -> np.ndarray:
@@ -663,8 +436,7 @@ class PyBulletBackend:
         if passable:
             if self._poses is None:
                 self._poses = self._read_poses()
-            heading = np.vstack((np.cos(self._poses[2]), np.sin(self._poses[2])))
-            centres = (self._poses[:2] + self.robot.collider_offset * heading).T
+            centres = pybullet_rays.collider_centres(self._poses, self.robot)
             gaps = segment_point_distances(centres, self._segments[passable])
             for robot, k in zip(*np.nonzero(gaps < 0.5 * self.robot.diameter), strict=True):
                 found.add((int(robot), passable[k]))
