@@ -14,20 +14,37 @@ boundaries). `segmentation` renders body ids without shading or smoothing, for c
 Not drawn: PyBullet textures of the bodies themselves (their colours are), transparency (every
 body is opaque), meshes given as vertex lists (PyBullet does not say their vertices) and mesh
 files other than OBJ and STL (each such shape is skipped with a `RuntimeWarning`).
+
+The shaders, vertex layout and framebuffers are `gl_programs`; the shapes read from PyBullet
+and their frames, `gl_pieces`.
 """
 
 from __future__ import annotations
 
 import ctypes
-import warnings
 from collections.abc import Collection, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from coverage_policies.array_types import FloatArray
-from robotarium_experiments.video.meshes import TriangleMesh, shape_mesh
+from robotarium_experiments.video.gl_pieces import (
+    Piece,
+    inertial_inverse,
+    quaternion_matrices,
+    read_pieces,
+)
+from robotarium_experiments.video.gl_programs import (
+    ATTRIBUTE_SIZES,
+    FRAGMENT_SHADER,
+    LINE_FRAGMENT_SHADER,
+    LINE_VERTEX_SHADER,
+    VERTEX_ATTRIBUTES,
+    VERTEX_FLOATS,
+    VERTEX_SHADER,
+    compile_program,
+    make_framebuffer,
+)
 from robotarium_experiments.video.osmesa import OSMesaContext
 from robotarium_sim.backends.pybullet_import import pybullet
 
@@ -35,125 +52,6 @@ from robotarium_sim.backends.pybullet_import import pybullet
 SAMPLES = 4
 #: Clear colour (RGB, 0..1): a pale grey-blue, away from the robots' and the floor's colours.
 BACKGROUND = (0.84, 0.86, 0.89)
-# Vertex layout: position 3, normal 3, colour 4, uv 2, textured 1, body id 1.
-_FLOATS = 14
-
-_VERTEX_SHADER = """
-#version 130
-uniform mat4 view_projection;
-in vec3 position;
-in vec3 normal;
-in vec4 color;
-in vec2 uv;
-in float textured;
-in float body;
-out vec3 v_normal;
-out vec3 v_world;
-out vec4 v_color;
-out vec2 v_uv;
-out float v_textured;
-flat out float v_body;
-void main() {
-    gl_Position = view_projection * vec4(position, 1.0);
-    v_normal = normal;
-    v_world = position;
-    v_color = color;
-    v_uv = uv;
-    v_textured = textured;
-    v_body = body;
-}
-"""
-
-# Light factors: a face looking straight up gets 0.30 + 0.15 + 0.50 z_key + 0.18 z_fill = 1.0,
-# so a robot's top and the floor's texture keep their colours.
-_FRAGMENT_SHADER = """
-#version 130
-uniform sampler2D floor_texture;
-uniform int id_pass;
-uniform vec3 eye;
-in vec3 v_normal;
-in vec3 v_world;
-in vec4 v_color;
-in vec2 v_uv;
-in float v_textured;
-flat in float v_body;
-out vec4 frag;
-const vec3 key = vec3(0.2209, -0.3976, 0.8835);
-const vec3 fill = vec3(-0.5077, 0.6092, 0.6092);
-void main() {
-    if (id_pass == 1) {
-        float id = v_body;
-        frag = vec4(mod(id, 256.0), mod(floor(id / 256.0), 256.0), floor(id / 65536.0), 255.0)
-            / 255.0;
-        return;
-    }
-    vec3 n = normalize(v_normal);
-    if (!gl_FrontFacing) n = -n;
-    vec3 view = normalize(eye - v_world);
-    float light = 0.30 + 0.15 * (0.5 + 0.5 * n.z) + 0.50 * max(dot(n, key), 0.0)
-        + 0.18 * max(dot(n, fill), 0.0);
-    vec3 base = v_color.rgb;
-    if (v_textured > 0.5) {
-        base *= texture(floor_texture, v_uv).rgb;
-    } else {
-        float grazing = 1.0 - abs(dot(n, view));
-        light *= 1.0 - 0.35 * grazing * grazing * grazing;
-    }
-    frag = vec4(clamp(base * light, 0.0, 1.0), 1.0);
-}
-"""
-
-_LINE_VERTEX_SHADER = """
-#version 130
-uniform mat4 view_projection;
-in vec3 position;
-void main() { gl_Position = view_projection * vec4(position, 1.0); }
-"""
-
-_LINE_FRAGMENT_SHADER = """
-#version 130
-uniform vec4 line_color;
-out vec4 frag;
-void main() { frag = line_color; }
-"""
-
-
-@dataclass(frozen=True, eq=False)
-class _Piece:
-    """The visual shapes of one link of one body, in the link's frame."""
-
-    body: int
-    link: int  # -1: the base
-    positions: FloatArray  # (V, 3)
-    normals: FloatArray  # (V, 3)
-    static: NDArray[np.float32]  # (V, _FLOATS) with colour, uv, flags, id filled in
-
-
-def quaternion_matrices(q: FloatArray) -> FloatArray:
-    """Rotation matrices ``(K, 3, 3)`` of unit quaternions ``(K, 4)`` ``[x, y, z, w]``."""
-    x, y, z, w = q.T
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-        ],
-        axis=1,
-    )
-
-
-def _pose_matrix(position: Sequence[float], orientation: Sequence[float]) -> FloatArray:
-    m = np.eye(4)
-    m[:3, :3] = quaternion_matrices(np.asarray([orientation], dtype=float))[0]
-    m[:3, 3] = position
-    return m
-
-
-def _inverse(m: FloatArray) -> FloatArray:
-    out = np.eye(4)
-    out[:3, :3] = m[:3, :3].T
-    out[:3, 3] = -m[:3, :3].T @ m[:3, 3]
-    return out
 
 
 def _column_major(matrix: Sequence[float]) -> FloatArray:
@@ -196,7 +94,7 @@ class GLSceneRenderer:
         self.textured = frozenset(int(b) for b in textured)
         self._context = OSMesaContext()
         self.info = dict(self._context.info)
-        self._pieces: list[_Piece] | None = None
+        self._pieces: list[Piece] | None = None
         self._texture_shape: tuple[int, ...] | None = None
         try:
             self._setup(max(1, int(samples)))
@@ -206,55 +104,11 @@ class GLSceneRenderer:
 
     # -- GL objects ---------------------------------------------------------------------------
 
-    def _compile(self, vertex: str, fragment: str, attributes: Sequence[str]) -> int:
-        gl = self._context.gl
-        program = gl.glCreateProgram()
-        for source, kind in ((vertex, gl.GL_VERTEX_SHADER), (fragment, gl.GL_FRAGMENT_SHADER)):
-            shader = gl.glCreateShader(kind)
-            gl.glShaderSource(shader, source)
-            gl.glCompileShader(shader)
-            if not gl.glGetShaderiv(shader, gl.GL_COMPILE_STATUS):
-                log = gl.glGetShaderInfoLog(shader)
-                raise RuntimeError(f"shader did not compile: {log!r}")
-            gl.glAttachShader(program, shader)
-        for i, name in enumerate(attributes):
-            gl.glBindAttribLocation(program, i, name)
-        gl.glBindFragDataLocation(program, 0, "frag")
-        gl.glLinkProgram(program)
-        if not gl.glGetProgramiv(program, gl.GL_LINK_STATUS):
-            raise RuntimeError(f"shader program did not link: {gl.glGetProgramInfoLog(program)!r}")
-        return int(program)
-
-    def _framebuffer(self, samples: int) -> tuple[int, list[int]]:
-        gl = self._context.gl
-        width, height = self.size
-        fbo = int(gl.glGenFramebuffers(1))
-        gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, fbo)
-        buffers = [int(b) for b in gl.glGenRenderbuffers(2)]
-        for buffer, fmt, attachment in (
-            (buffers[0], gl.GL_RGBA8, gl.GL_COLOR_ATTACHMENT0),
-            (buffers[1], gl.GL_DEPTH_COMPONENT24, gl.GL_DEPTH_ATTACHMENT),
-        ):
-            gl.glBindRenderbuffer(gl.GL_RENDERBUFFER, buffer)
-            if samples > 1:
-                gl.glRenderbufferStorageMultisample(gl.GL_RENDERBUFFER, samples, fmt, width, height)
-            else:
-                gl.glRenderbufferStorage(gl.GL_RENDERBUFFER, fmt, width, height)
-            gl.glFramebufferRenderbuffer(gl.GL_FRAMEBUFFER, attachment, gl.GL_RENDERBUFFER, buffer)
-        status = gl.glCheckFramebufferStatus(gl.GL_FRAMEBUFFER)
-        if status != gl.GL_FRAMEBUFFER_COMPLETE:
-            raise RuntimeError(f"framebuffer incomplete (status {status:#x})")
-        return fbo, buffers
-
     def _setup(self, samples: int) -> None:
         gl = self._context.gl
-        self._program = self._compile(
-            _VERTEX_SHADER,
-            _FRAGMENT_SHADER,
-            ("position", "normal", "color", "uv", "textured", "body"),
-        )
-        self._line_program = self._compile(
-            _LINE_VERTEX_SHADER, _LINE_FRAGMENT_SHADER, ("position",)
+        self._program = compile_program(gl, VERTEX_SHADER, FRAGMENT_SHADER, VERTEX_ATTRIBUTES)
+        self._line_program = compile_program(
+            gl, LINE_VERTEX_SHADER, LINE_FRAGMENT_SHADER, ("position",)
         )
         self._uniforms = {
             name: gl.glGetUniformLocation(self._program, name)
@@ -267,8 +121,8 @@ class GLSceneRenderer:
         self._vao = int(gl.glGenVertexArrays(1))
         self._vbo, self._line_vbo = (int(b) for b in gl.glGenBuffers(2))
         self._samples = samples
-        self._multi = self._framebuffer(samples) if samples > 1 else None
-        self._single = self._framebuffer(1)
+        self._multi = make_framebuffer(gl, self.size, samples) if samples > 1 else None
+        self._single = make_framebuffer(gl, self.size, 1)
         self._texture = int(gl.glGenTextures(1))
         gl.glBindTexture(gl.GL_TEXTURE_2D, self._texture)
         for name, value in (
@@ -290,51 +144,7 @@ class GLSceneRenderer:
         added or removed, or colours changed)."""
         self._pieces = None
 
-    def _read_pieces(self) -> list[_Piece]:
-        cid = self.client
-        pieces: list[_Piece] = []
-        for index in range(pybullet.getNumBodies(physicsClientId=cid)):
-            body = pybullet.getBodyUniqueId(index, physicsClientId=cid)
-            groups: dict[int, list[tuple[TriangleMesh, FloatArray, Sequence[float]]]] = {}
-            for row in pybullet.getVisualShapeData(body, physicsClientId=cid):
-                link, geometry, dims, filename = row[1], row[2], row[3], row[4]
-                name = filename.decode(errors="replace") if isinstance(filename, bytes) else ""
-                try:
-                    mesh = shape_mesh(int(geometry), tuple(dims), name)
-                except (OSError, ValueError) as exc:  # a mesh file gone or of an unread type
-                    warnings.warn(
-                        f"body {body}: a visual shape is not drawn ({exc})",
-                        RuntimeWarning,
-                        stacklevel=2,
-                    )
-                    continue
-                if mesh is None:
-                    continue
-                local = _pose_matrix(row[5], row[6])
-                groups.setdefault(int(link), []).append((mesh, local, row[7]))
-            for link, shapes in groups.items():
-                pieces.append(self._piece(body, link, shapes))
-        return pieces
-
-    def _piece(
-        self, body: int, link: int, shapes: list[tuple[TriangleMesh, FloatArray, Sequence[float]]]
-    ) -> _Piece:
-        positions, normals, rows = [], [], []
-        for mesh, local, rgba in shapes:
-            r, t = local[:3, :3], local[:3, 3]
-            positions.append(mesh.positions @ r.T + t)
-            normals.append(mesh.normals @ r.T)
-            row = np.zeros((mesh.vertices, _FLOATS), dtype=np.float32)
-            row[:, 6:10] = rgba
-            row[:, 10:12] = mesh.uv
-            row[:, 12] = 1.0 if body in self.textured else 0.0
-            row[:, 13] = body + 1  # 0 is the background in the id pass
-            rows.append(row)
-        return _Piece(
-            body, link, np.concatenate(positions), np.concatenate(normals), np.concatenate(rows)
-        )
-
-    def _link_frames(self, pieces: list[_Piece]) -> FloatArray:
+    def _link_frames(self, pieces: list[Piece]) -> FloatArray:
         """World transforms ``(P, 4, 4)`` of the pieces' link frames, as PyBullet holds them."""
         cid = self.client
         positions = np.empty((len(pieces), 3))
@@ -361,19 +171,10 @@ class GLSceneRenderer:
         frames[:, 3, 3] = 1.0
         return frames @ self._inertial
 
-    def _inertial_inverse(self, piece: _Piece) -> FloatArray:
-        """From the frame PyBullet reports for the piece's link to its URDF link frame: the
-        inverse of the base's local inertial frame; the identity for other links (PyBullet
-        reports their URDF link frames)."""
-        if piece.link >= 0:
-            return np.eye(4)
-        info = pybullet.getDynamicsInfo(piece.body, -1, physicsClientId=self.client)
-        return _inverse(_pose_matrix(info[3], info[4]))
-
     def _vertices(self) -> NDArray[np.float32]:
         if self._pieces is None:
-            self._pieces = self._read_pieces()
-            self._inertial = np.array([self._inertial_inverse(p) for p in self._pieces])
+            self._pieces = read_pieces(self.client, self.textured)
+            self._inertial = np.array([inertial_inverse(self.client, p) for p in self._pieces])
             self._links = {
                 body: sorted(p.link for p in self._pieces if p.body == body and p.link >= 0)
                 for body in {p.body for p in self._pieces}
@@ -381,7 +182,7 @@ class GLSceneRenderer:
             self._static = (
                 np.concatenate([p.static for p in self._pieces])
                 if self._pieces
-                else np.zeros((0, _FLOATS), dtype=np.float32)
+                else np.zeros((0, VERTEX_FLOATS), dtype=np.float32)
             )
             self._owner = np.repeat(
                 np.arange(len(self._pieces)), [p.positions.shape[0] for p in self._pieces]
@@ -454,16 +255,16 @@ class GLSceneRenderer:
         gl.glBindBuffer(gl.GL_ARRAY_BUFFER, self._vbo)
         if vertices.shape[0]:
             gl.glBufferData(gl.GL_ARRAY_BUFFER, vertices.nbytes, vertices, gl.GL_STREAM_DRAW)
-            stride = _FLOATS * 4
+            stride = VERTEX_FLOATS * 4
             offset = 0
-            for location, count in enumerate((3, 3, 4, 2, 1, 1)):
+            for location, count in enumerate(ATTRIBUTE_SIZES):
                 gl.glEnableVertexAttribArray(location)
                 gl.glVertexAttribPointer(
                     location, count, gl.GL_FLOAT, gl.GL_FALSE, stride, ctypes.c_void_p(offset)
                 )
                 offset += 4 * count
             gl.glDrawArrays(gl.GL_TRIANGLES, 0, vertices.shape[0])
-            for location in range(6):
+            for location in range(len(ATTRIBUTE_SIZES)):
                 gl.glDisableVertexAttribArray(location)
         self._vp = vp
 
