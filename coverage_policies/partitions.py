@@ -26,7 +26,8 @@ smallest upper bound owns no pixel of the block and is dropped; a block left wit
 owned by it whole and contributes its precomputed density sums; the rest split into four.
 The bounds carry a slack far above their rounding error and single pixels are scored with the
 same floating-point operations as brute force, so the labels equal brute force exactly, ties
-included (`brute_force_labels` is the reference).
+included (`brute_force_labels` is the reference). The refinement itself is
+`coverage_policies.block_refinement`.
 
 Cells that hold no pixel (or no mass) get mass 0 and centroid equal to the robot's own
 position, never NaN.
@@ -39,15 +40,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from coverage_policies.array_types import FloatArray, IntArray
+from coverage_policies.block_refinement import BlockGrid, Resolved, refine
 from coverage_policies.densities import Density, as_density
 from coverage_policies.domain import PAPER_RESOLUTION, Domain, check_resolution
 from coverage_policies.kinds import PartitionKind, check_positions, check_weights
-
-# A block resolved to one owner: (block size, flat block index, block row, block col, owner).
-_Resolved = tuple[int, IntArray, IntArray, IntArray, IntArray]
 
 # Block sizes of the refinement, coarse to fine (each divides the previous one).
 DEFAULT_LEVELS: tuple[int, ...] = (32, 16, 8, 4, 2, 1)
@@ -203,6 +202,15 @@ class GridPartitioner:
         for i in range(len(self.levels) - 1):
             f = self.levels[i] // self.levels[i + 1]
             self._child[f] = np.divmod(np.arange(f * f), f)
+        self._blocks = BlockGrid(
+            levels=self.levels,
+            rows=self._rows_p,
+            cols=self._cols_p,
+            centres=self._centres,
+            half=self._half,
+            child=self._child,
+            extent2=self.domain.width**2 + self.domain.height**2,
+        )
 
     def partition(
         self,
@@ -226,7 +234,7 @@ class GridPartitioner:
     ) -> GridPartition:
         """`partition` with the score coefficients given directly (already validated)."""
         n = positions.shape[0]
-        resolved = self._refine(positions, a, b)
+        resolved = refine(self._blocks, positions, a, b)
         owner = np.concatenate([own for _, _, _, _, own in resolved])
         sums = np.concatenate([self._sums[s].take(flat, axis=0) for s, flat, *_ in resolved])
         acc = np.empty((n, 4))
@@ -245,151 +253,13 @@ class GridPartitioner:
             labels=self._paint(resolved) if labels else None,
         )
 
-    def _refine(self, p: FloatArray, a: FloatArray, b: FloatArray) -> list[_Resolved]:
-        """Resolve every block to one owner.
-
-        Work items are groups of same-size blocks with a dense ``(K, n_blocks)`` candidate
-        table, candidate-major so that per-block reductions run across rows. A dropped
-        candidate becomes a dummy robot far away (index N), never competitive, so no masks
-        are needed. Unresolved blocks are regrouped by how many candidates survive, so a few
-        crowded blocks do not pad the rest. Returns the resolved blocks as tuples
-        ``(size, flat block index, block row, block col, owner)`` of arrays.
-        """
-        n = p.shape[0]
-        use_a = bool(np.any(a != 1.0))
-        use_b = bool(np.any(b != 0.0))
-        # Rows x, y, a, b over N + 1 robots; the dummy N sits ~1e150 m away (finite scores).
-        px = np.append(p[:, 0], _FAR)
-        py = np.append(p[:, 1], _FAR)
-        pa = np.append(a, 1.0)
-        pb = np.append(b, 0.0)
-        # Bounds on coarse blocks are computed from the box centre and half-widths, which
-        # can round differently from the pixel scores; this slack covers that (pixels are
-        # scored exactly as brute force does).
-        slack = 1e-12 * (self.domain.width**2 + self.domain.height**2 + float(np.abs(b).max()))
-        s = self.levels[0]
-        nbc = self._cols_p // s
-        nb = (self._rows_p // s) * nbc
-        br, bc = np.divmod(np.arange(nb), nbc)
-        work = [(0, br, bc, np.repeat(np.arange(n)[:, None], nb, axis=1))]
-        resolved: list[_Resolved] = []
-
-        while work:
-            li, br, bc, cand = work.pop()
-            s = self.levels[li]
-            flat = br * (self._cols_p // s) + bc
-            centre = self._centres[s].take(flat, axis=1)  # (2, n_blocks)
-            hx, hy = self._half[s]
-            gx = px.take(cand)
-            gx -= centre[0]
-            np.abs(gx, out=gx)
-            gy = py.take(cand)
-            gy -= centre[1]
-            np.abs(gy, out=gy)
-            ca = pa.take(cand) if use_a else None
-            cb = pb.take(cand) if use_b else None
-            if s == 1:  # single pixels: exactly the brute-force score
-                gx *= gx
-                gy *= gy
-                score = _finish(gx, gy, ca, cb)
-                tie = score == score.min(axis=0)
-                # Lowest robot index among the minimisers, as np.argmin would pick.
-                own = np.where(tie, cand, n).min(axis=0)
-                resolved.append((s, flat, br, bc, own))
-                continue
-            near_x = np.maximum(gx - hx, 0.0)
-            near_x *= near_x
-            near_y = np.maximum(gy - hy, 0.0)
-            near_y *= near_y
-            lower = _finish(near_x, near_y, ca, cb)
-            gx += hx
-            gx *= gx
-            gy += hy
-            gy *= gy
-            upper = _finish(gx, gy, ca, cb)
-            keep = lower <= upper.min(axis=0) + slack
-            count = keep.sum(axis=0)
-            done = count == 1
-            if done.any():
-                own = np.where(keep, cand, -1).max(axis=0)[done]
-                resolved.append((s, flat[done], br[done], bc[done], own))
-            todo = np.flatnonzero(~done)
-            if todo.size == 0:
-                continue
-            keep = keep[:, todo]
-            cand = np.where(keep, cand[:, todo], n)
-            count = count[todo]
-            f = s // self.levels[li + 1]
-            di, dj = self._child[f]
-            for g in _groups(count, cand.size):
-                cg, kg, ng = (
-                    (cand, keep, count) if g is None else (cand[:, g], keep[:, g], count[g])
-                )
-                nk = int(ng.max())
-                if nk <= 0.75 * cg.shape[0]:
-                    cg = _compact(cg, kg, nk, n)
-                rows, cols = (br[todo], bc[todo]) if g is None else (br[todo[g]], bc[todo[g]])
-                # Children, child-major; each inherits its parent's candidates.
-                rows = (rows * f + di[:, None]).ravel()
-                cols = (cols * f + dj[:, None]).ravel()
-                work.append((li + 1, rows, cols, np.tile(cg, (1, f * f))))
-
-        return resolved
-
-    def _paint(self, resolved: list[_Resolved]) -> IntArray:
+    def _paint(self, resolved: list[Resolved]) -> IntArray:
         image = np.empty((self._rows_p, self._cols_p), dtype=np.intp)
         for s, _, br, bc, own in resolved:
             view = image.reshape(self._rows_p // s, s, self._cols_p // s, s).transpose(0, 2, 1, 3)
             view[br, bc] = own[:, None, None]
         rows, cols = self.resolution
         return image[:rows, :cols].copy()
-
-
-_FAR = 1e150  # dummy robot coordinate: squared distances ~1e300 stay finite
-
-
-def _finish(
-    dx2: FloatArray, dy2: FloatArray, a: FloatArray | None, b: FloatArray | None
-) -> FloatArray:
-    """``a * (dx2 + dy2) - b`` in place in ``dx2``, in the operation order brute force uses."""
-    dx2 += dy2
-    if a is not None:
-        dx2 *= a
-    if b is not None:
-        dx2 -= b
-    return dx2
-
-
-# Regroup unresolved blocks by surviving candidate count only when a level is this large
-# (entries of the candidate table); below it the extra numpy calls cost more than padding.
-_GROUP_MIN_ENTRIES = 40_000
-
-
-def _groups(count: IntArray, entries: int) -> list[IntArray | None]:
-    """Block groups of similar candidate count (powers of two), or [None] for one group."""
-    if entries < _GROUP_MIN_ENTRIES:
-        return [None]
-    key = np.ceil(np.log2(count)).astype(np.intp)
-    order = np.argsort(key, kind="stable")
-    edges = np.flatnonzero(np.diff(key[order])) + 1
-    return np.split(order, edges)
-
-
-def _compact(cand: IntArray, keep: NDArray[np.bool_], nk: int, dummy: int) -> IntArray:
-    """Move the kept entries of each column of ``cand`` (K, B) to its first ``nk`` rows."""
-    k, nblk = cand.shape
-    if k <= 32:  # row loop: short accumulations along axis 0 are slow in numpy
-        slot = np.empty((k, nblk), dtype=np.intp)
-        slot[0] = keep[0]
-        for i in range(1, k):
-            np.add(slot[i - 1], keep[i], out=slot[i])
-    else:
-        slot = np.cumsum(keep, axis=0)
-    idx = np.flatnonzero(keep)
-    cols = idx % nblk
-    out = np.full((nk, nblk), dummy, dtype=np.intp)
-    out.ravel()[(slot.ravel().take(idx) - 1) * nblk + cols] = cand.ravel().take(idx)
-    return out
 
 
 def _check_levels(levels: Sequence[int]) -> tuple[int, ...]:
