@@ -55,6 +55,15 @@ import scipy.sparse as sp
 from scipy.optimize import brentq
 from scipy.spatial import cKDTree
 
+from robotarium_sim.barriers.qp_rows import (
+    RowBlock,
+    octagon_keys,
+    pair_keys,
+    point_pairs,
+    stack_rows,
+    wall_keys,
+)
+from robotarium_sim.barriers.qp_rows import inequality_matrix as inequality_matrix
 from robotarium_sim.barriers.solver import (
     OSQP_RETRY_SETTINGS,
     OSQP_SETTINGS,
@@ -229,28 +238,6 @@ def start_violation(
     return None
 
 
-def inequality_matrix(
-    rows: np.ndarray, columns: np.ndarray, values: np.ndarray, shape: tuple[int, int]
-) -> sp.csc_matrix:
-    """Assemble ``G`` (CSC) from coordinate triplets; duplicate entries are summed."""
-    return sp.csc_matrix(sp.coo_matrix((values, (rows, columns)), shape=shape), dtype=np.float64)
-
-
-def pair_keys(i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
-    """Row identities ``i n + j`` of pair rows ``(i, j)`` among ``n`` robots, int64."""
-    return i.astype(np.int64) * n + j.astype(np.int64)
-
-
-def wall_keys(robot: np.ndarray, wall: np.ndarray, n: int) -> np.ndarray:
-    """Row identities ``n^2 + 4 robot + wall`` of wall rows (``wall`` 0..3: +y, -y, +x, -x)."""
-    return np.int64(n) * n + 4 * robot.astype(np.int64) + wall.astype(np.int64)
-
-
-def octagon_keys(robot: np.ndarray, face: np.ndarray, n: int) -> np.ndarray:
-    """Row identities ``n^2 + 4 n + 4 robot + face`` of diagonal octagon rows (``face`` 0..3)."""
-    return np.int64(n) * n + 4 * n + 4 * robot.astype(np.int64) + face.astype(np.int64)
-
-
 def si_row_count(n: int, *, boundary: bool, octagon: bool) -> int:
     """Rows of the unpruned single-integrator QP: pairs, walls, diagonal octagon faces."""
     return n * (n - 1) // 2 + (4 * n if boundary else 0) + (4 * n if octagon else 0)
@@ -362,87 +349,19 @@ def build_si_barrier_qp_with_keys(
             float(np.max(np.abs(octagon[::2]))) if octagon is not None else magnitude_limit
         )
     m_test = prune_speed * (1.0 + BOX_MARGIN)
-    r2 = safety_radius * safety_radius
-
-    if prune:
-        if cutoff is None:
-            cutoff = si_pair_cutoff(barrier_gain, safety_radius, prune_speed)
-        pairs = candidate_pairs(x, cutoff)
-    else:
-        pairs = all_pairs(n)
-    i, j = pairs[:, 0], pairs[:, 1]
-    d = x[:, i] - x[:, j]
-    h_pair = d[0] * d[0] + d[1] * d[1] - r2
-    gains = (
-        barrier_gain
-        if unsafe_barrier_gain is None
-        else np.where(h_pair >= 0.0, barrier_gain, unsafe_barrier_gain)
-    )
-    pair_rhs = gains * h_pair**3
-    if prune:
-        keep = pair_rhs < 4.0 * m_test * (np.abs(d[0]) + np.abs(d[1]))
-        i, j, d, pair_rhs = i[keep], j[keep], d[:, keep], pair_rhs[keep]
-    k = i.size
-
-    # Row p: -2 d^T u_i + 2 d^T u_j <= gamma h^3.
-    rows = [np.repeat(np.arange(k), 4)]
-    cols = [np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel()]
-    vals = [np.column_stack((-2.0 * d[0], -2.0 * d[1], 2.0 * d[0], 2.0 * d[1])).ravel()]
-    rhs = [pair_rhs]
-    keys = [pair_keys(i, j, n)]
-
-    if boundary is not None and n:
-        xmin, xmax, ymin, ymax = boundary
-        half = 0.5 * safety_radius
-        robots = np.arange(n)
-        # Walls in the order +y, -y, +x, -x: component index, sign, distance to the wall.
-        component = np.concatenate((2 * robots + 1, 2 * robots + 1, 2 * robots, 2 * robots))
-        sign = np.repeat([1.0, -1.0, 1.0, -1.0], n)
-        wall_key = wall_keys(np.tile(robots, 4), np.repeat(np.arange(4), n), n)
-        margin = np.concatenate(
-            (ymax - half - x[1], x[1] - ymin - half, xmax - half - x[0], x[0] - xmin - half)
+    if prune and cutoff is None:
+        cutoff = si_pair_cutoff(barrier_gain, safety_radius, prune_speed)
+    blocks = [
+        _si_pair_rows(
+            x, barrier_gain, safety_radius, unsafe_barrier_gain, cutoff if prune else None, m_test
         )
-        wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
-        if prune:
-            keep_wall = wall_rhs < m_test
-            component, sign = component[keep_wall], sign[keep_wall]
-            wall_rhs, wall_key = wall_rhs[keep_wall], wall_key[keep_wall]
-        rows.append(k + np.arange(wall_rhs.size))
-        cols.append(component)
-        vals.append(sign)
-        rhs.append(wall_rhs)
-        keys.append(wall_key)
-
+    ]
+    if boundary is not None and n:
+        blocks.append(_si_wall_rows(x, boundary, barrier_gain, safety_radius, prune, m_test))
     if fixed_points is not None and fixed_points.shape[1] and n:
-        m_fixed = fixed_points.shape[1]
-        if prune:
-            found = cKDTree(x.T).sparse_distance_matrix(
-                cKDTree(fixed_points.T), cutoff, output_type="ndarray"
-            )
-            robot, point = found["i"].astype(np.intp), found["j"].astype(np.intp)
-            order = np.lexsort((point, robot))
-            robot, point = robot[order], point[order]
-        else:
-            robot = np.repeat(np.arange(n), m_fixed)
-            point = np.tile(np.arange(m_fixed), n)
-        e = x[:, robot] - fixed_points[:, point]
-        fixed_rhs = barrier_gain * (e[0] * e[0] + e[1] * e[1] - r2) ** 3
-        if prune:
-            # Over the box the left side is at most 2 m ||e||_1 (one robot moves).
-            keep_fixed = fixed_rhs < 2.0 * m_test * (np.abs(e[0]) + np.abs(e[1]))
-            robot, point, e, fixed_rhs = (
-                robot[keep_fixed],
-                point[keep_fixed],
-                e[:, keep_fixed],
-                fixed_rhs[keep_fixed],
-            )
-        count = sum(r.size for r in rhs)
-        rows.append(np.repeat(count + np.arange(robot.size), 2))
-        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
-        vals.append((-2.0 * e).T.ravel())
-        rhs.append(fixed_rhs)
-        keys.append(np.int64(n) * n + 8 * n + m_fixed * robot.astype(np.int64) + point)
-
+        blocks.append(
+            _si_fixed_rows(x, fixed_points, barrier_gain, safety_radius, prune, cutoff, m_test)
+        )
     n_var = 2 * n
     lb: np.ndarray | None = None
     ub: np.ndarray | None = None
@@ -450,29 +369,119 @@ def build_si_barrier_qp_with_keys(
         # Axis faces +x, +y, -x, -y as bounds; diagonal faces (odd indices) as rows.
         ub = np.tile([octagon[0], octagon[2]], n)
         lb = -np.tile([octagon[4], octagon[6]], n)
-        robots = np.arange(n)
-        count = sum(r.size for r in rhs)
-        face = np.repeat(np.arange(4), n)
-        robot = np.tile(robots, 4)
-        normals = OCTAGON_NORMALS[1::2]  # (4, 2)
-        rows.append(np.repeat(count + np.arange(4 * n), 2))
-        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
-        vals.append(normals[face].ravel())
-        rhs.append(np.repeat(octagon[1::2], n))
-        keys.append(octagon_keys(robot, face, n))
+        blocks.append(_octagon_rows(octagon, n))
     elif box:
         ub = np.full(n_var, magnitude_limit)
         lb = -ub
-
-    h = np.concatenate(rhs)
-    if h.size:
-        G = inequality_matrix(
-            np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), (h.size, n_var)
-        )
-        h_vec: np.ndarray | None = h
-    else:
-        G, h_vec = None, None
+    G, h_vec = stack_rows(blocks, n_var)
     P = sp.identity(n_var, format="csc", dtype=np.float64) * 2.0
     q = -2.0 * u_nominal.reshape(n_var, order="F")
     problem = qpsolvers.Problem(P, q, G, h_vec, lb=lb, ub=ub)
-    return problem, np.concatenate(keys)
+    return problem, np.concatenate([block.keys for block in blocks])
+
+
+def _si_pair_rows(
+    x: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    unsafe_barrier_gain: float | None,
+    cutoff: float | None,
+    m_test: float,
+) -> RowBlock:
+    """Pair rows ``-2 d^T u_i + 2 d^T u_j <= gamma h^3``: the pairs within ``cutoff`` whose
+    row can bind over the box of half-width ``m_test`` (all pairs when ``cutoff`` is None)."""
+    n = x.shape[1]
+    pairs = all_pairs(n) if cutoff is None else candidate_pairs(x, cutoff)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = x[:, i] - x[:, j]
+    h_pair = d[0] * d[0] + d[1] * d[1] - safety_radius * safety_radius
+    gains = (
+        barrier_gain
+        if unsafe_barrier_gain is None
+        else np.where(h_pair >= 0.0, barrier_gain, unsafe_barrier_gain)
+    )
+    pair_rhs = gains * h_pair**3
+    if cutoff is not None:
+        keep = pair_rhs < 4.0 * m_test * (np.abs(d[0]) + np.abs(d[1]))
+        i, j, d, pair_rhs = i[keep], j[keep], d[:, keep], pair_rhs[keep]
+    return RowBlock(
+        np.repeat(np.arange(i.size), 4),
+        np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel(),
+        np.column_stack((-2.0 * d[0], -2.0 * d[1], 2.0 * d[0], 2.0 * d[1])).ravel(),
+        pair_rhs,
+        pair_keys(i, j, n),
+    )
+
+
+def _si_wall_rows(
+    x: np.ndarray,
+    boundary: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    prune: bool,
+    m_test: float,
+) -> RowBlock:
+    """Wall rows ``+-u <= 0.4 gamma (distance to the wall - r / 2)^3``, walls +y, -y, +x, -x."""
+    n = x.shape[1]
+    xmin, xmax, ymin, ymax = boundary
+    half = 0.5 * safety_radius
+    robots = np.arange(n)
+    # Walls in the order +y, -y, +x, -x: component index, sign, distance to the wall.
+    component = np.concatenate((2 * robots + 1, 2 * robots + 1, 2 * robots, 2 * robots))
+    sign = np.repeat([1.0, -1.0, 1.0, -1.0], n)
+    wall_key = wall_keys(np.tile(robots, 4), np.repeat(np.arange(4), n), n)
+    margin = np.concatenate(
+        (ymax - half - x[1], x[1] - ymin - half, xmax - half - x[0], x[0] - xmin - half)
+    )
+    wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
+    if prune:
+        keep_wall = wall_rhs < m_test
+        component, sign = component[keep_wall], sign[keep_wall]
+        wall_rhs, wall_key = wall_rhs[keep_wall], wall_key[keep_wall]
+    return RowBlock(np.arange(wall_rhs.size), component, sign, wall_rhs, wall_key)
+
+
+def _si_fixed_rows(
+    x: np.ndarray,
+    fixed_points: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    prune: bool,
+    cutoff: float | None,
+    m_test: float,
+) -> RowBlock:
+    """Rows ``-2 (x_i - o_k)^T u_i <= gamma h_ik^3`` of each robot and static point."""
+    n, m_fixed = x.shape[1], fixed_points.shape[1]
+    robot, point = point_pairs(x, fixed_points, cutoff if prune else None)
+    e = x[:, robot] - fixed_points[:, point]
+    fixed_rhs = barrier_gain * (e[0] * e[0] + e[1] * e[1] - safety_radius * safety_radius) ** 3
+    if prune:
+        # Over the box the left side is at most 2 m ||e||_1 (one robot moves).
+        keep_fixed = fixed_rhs < 2.0 * m_test * (np.abs(e[0]) + np.abs(e[1]))
+        robot, point, e, fixed_rhs = (
+            robot[keep_fixed],
+            point[keep_fixed],
+            e[:, keep_fixed],
+            fixed_rhs[keep_fixed],
+        )
+    return RowBlock(
+        np.repeat(np.arange(robot.size), 2),
+        np.column_stack((2 * robot, 2 * robot + 1)).ravel(),
+        (-2.0 * e).T.ravel(),
+        fixed_rhs,
+        np.int64(n) * n + 8 * n + m_fixed * robot.astype(np.int64) + point,
+    )
+
+
+def _octagon_rows(octagon: np.ndarray, n: int) -> RowBlock:
+    """The diagonal faces of each robot's speed octagon as rows (the axis faces are bounds)."""
+    face = np.repeat(np.arange(4), n)
+    robot = np.tile(np.arange(n), 4)
+    normals = OCTAGON_NORMALS[1::2]  # (4, 2)
+    return RowBlock(
+        np.repeat(np.arange(4 * n), 2),
+        np.column_stack((2 * robot, 2 * robot + 1)).ravel(),
+        normals[face].ravel(),
+        np.repeat(octagon[1::2], n),
+        octagon_keys(robot, face, n),
+    )

@@ -39,16 +39,15 @@ import math
 import numpy as np
 import qpsolvers
 import scipy.sparse as sp
-from scipy.spatial import cKDTree
 
 from robotarium_sim.barriers.qp import (
     BOX_MARGIN,
     WALL_GAIN_FRACTION,
     all_pairs,
     candidate_pairs,
-    inequality_matrix,
     pair_cutoff_distance,
 )
+from robotarium_sim.barriers.qp_rows import RowBlock, point_pairs, stack_rows
 
 
 def wheel_matrix(wheel_radius: float, base_length: float) -> np.ndarray:
@@ -123,130 +122,172 @@ def build_unicycle_wheel_qp(
     qpsolvers.Problem
         Over the ``2N`` wheel speeds; ``D u`` gives ``[v; w]``.
     """
+    # Long for its docstring (eleven documented keywords); the row blocks are built below.
     n = poses.shape[1]
     D = wheel_matrix(wheel_radius, base_length)
     L = np.diag([1.0, projection_distance]) @ D
     Q = L.T @ L
     w_test = wheel_velocity_limit * (1.0 + BOX_MARGIN)
 
+    points, B = _projected_points(poses, projection_distance, D)
+    if prune and cutoff is None:
+        cutoff = wheel_pair_cutoff(
+            barrier_gain=barrier_gain,
+            safety_radius=safety_radius,
+            projection_distance=projection_distance,
+            wheel_radius=wheel_radius,
+            base_length=base_length,
+            wheel_velocity_limit=wheel_velocity_limit,
+            disturbance=disturbance,
+        )
+    reach = cutoff if prune else None
+    # Pair and obstacle rows are robust to the disturbance: what it can add, it is taken off h.
+    margin = (w_test + disturbance) if prune else None
+    blocks = [_pair_rows(points, B, barrier_gain, safety_radius, disturbance, reach, margin)]
+    if obstacles is not None and obstacles.shape[1] and n:
+        blocks.append(
+            _obstacle_rows(
+                points, B, obstacles, barrier_gain, safety_radius, disturbance, reach, margin
+            )
+        )
+    if boundary is not None and n:
+        blocks.append(
+            _wall_rows(points, B, boundary, barrier_gain, safety_radius, w_test if prune else None)
+        )
+    if magnitude_limit is not None and magnitude_limit < wheel_radius * wheel_velocity_limit:
+        blocks.append(_speed_rows(n, wheel_radius, magnitude_limit))
+
+    n_var = 2 * n
+    G, h_vec = stack_rows(blocks, n_var)
+    P = sp.csc_matrix(sp.kron(sp.identity(n, format="csc"), 2.0 * Q, format="csc"))
+    u_nominal = np.linalg.solve(D, dxu_nominal)  # (2, N) wheel speeds
+    q = -2.0 * (Q @ u_nominal).reshape(n_var, order="F")
+    bound = np.full(n_var, wheel_velocity_limit)
+    return qpsolvers.Problem(P, q, G, h_vec, lb=-bound, ub=bound)
+
+
+def _projected_points(
+    poses: np.ndarray, projection_distance: float, D: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """The points ``(2, N)`` ``projection_distance`` ahead of ``poses`` ``(3, N)`` and their
+    velocities per wheel speed ``B`` ``(N, 2, 2)``, ``B[k] = R(theta_k) diag(1, l) D``."""
+    n = poses.shape[1]
     c, s = np.cos(poses[2]), np.sin(poses[2])
     points = poses[:2] + projection_distance * np.vstack((c, s))
-    # B[k] = R(theta_k) diag(1, l) D, shape (N, 2, 2): point velocity per wheel speed.
     M = np.empty((n, 2, 2))
     M[:, 0, 0], M[:, 0, 1] = c, -projection_distance * s
     M[:, 1, 0], M[:, 1, 1] = s, projection_distance * c
-    B = M @ D
+    return points, M @ D
 
-    if prune:
-        if cutoff is None:
-            cutoff = wheel_pair_cutoff(
-                barrier_gain=barrier_gain,
-                safety_radius=safety_radius,
-                projection_distance=projection_distance,
-                wheel_radius=wheel_radius,
-                base_length=base_length,
-                wheel_velocity_limit=wheel_velocity_limit,
-                disturbance=disturbance,
-            )
-        pairs = candidate_pairs(points, cutoff)
-    else:
-        pairs = all_pairs(n)
+
+def _pair_rows(
+    points: np.ndarray,
+    B: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    disturbance: float,
+    cutoff: float | None,
+    margin: float | None,
+) -> RowBlock:
+    """Pair rows ``-(a_i u_i + a_j u_j) <= gamma h^3 - delta (|a_i|_1 + |a_j|_1)`` of the
+    projected points within ``cutoff`` (all when None) whose row can bind with wheel speeds
+    and disturbance within ``margin`` (all rows when None)."""
+    n = points.shape[1]
+    pairs = all_pairs(n) if cutoff is None else candidate_pairs(points, cutoff)
     i, j = pairs[:, 0], pairs[:, 1]
     d = (points[:, i] - points[:, j]).T  # (K, 2)
     a_i = 2.0 * np.einsum("ka,kab->kb", d, B[i])
     a_j = -2.0 * np.einsum("ka,kab->kb", d, B[j])
     spread = np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1)
     barrier = barrier_gain * (np.einsum("ka,ka->k", d, d) - safety_radius**2) ** 3
-    if prune:
-        keep = barrier < (w_test + disturbance) * spread
+    if margin is not None:
+        keep = barrier < margin * spread
         i, j, a_i, a_j = i[keep], j[keep], a_i[keep], a_j[keep]
         spread, barrier = spread[keep], barrier[keep]
-    k = i.size
-    # G u <= h form: -(a_i u_i + a_j u_j) <= gamma h^3 - delta (|a_i|_1 + |a_j|_1).
-    rows = [np.repeat(np.arange(k), 4)]
-    cols = [np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel()]
-    vals = [-np.column_stack((a_i, a_j)).ravel()]
-    rhs = [barrier - disturbance * spread]
-    count = k
+    return RowBlock(
+        np.repeat(np.arange(i.size), 4),
+        np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel(),
+        -np.column_stack((a_i, a_j)).ravel(),
+        barrier - disturbance * spread,
+    )
 
-    if obstacles is not None and obstacles.shape[1] and n:
-        m_obstacles = obstacles.shape[1]
-        if prune:
-            found = cKDTree(points.T).sparse_distance_matrix(
-                cKDTree(obstacles.T), cutoff, output_type="ndarray"
-            )
-            robot, point = found["i"].astype(np.intp), found["j"].astype(np.intp)
-            order = np.lexsort((point, robot))
-            robot, point = robot[order], point[order]
-        else:
-            robot = np.repeat(np.arange(n), m_obstacles)
-            point = np.tile(np.arange(m_obstacles), n)
-        e = (points[:, robot] - obstacles[:, point]).T  # (K, 2)
-        a = 2.0 * np.einsum("ka,kab->kb", e, B[robot])
-        spread_o = np.abs(a).sum(axis=1)
-        barrier_o = barrier_gain * (np.einsum("ka,ka->k", e, e) - safety_radius**2) ** 3
-        if prune:
-            keep_o = barrier_o < (w_test + disturbance) * spread_o
-            robot, a, spread_o, barrier_o = (
-                robot[keep_o],
-                a[keep_o],
-                spread_o[keep_o],
-                barrier_o[keep_o],
-            )
-        rows.append(np.repeat(count + np.arange(robot.size), 2))
-        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
-        vals.append(-a.ravel())
-        rhs.append(barrier_o - disturbance * spread_o)
-        count += robot.size
 
-    if boundary is not None and n:
-        xmin, xmax, ymin, ymax = boundary
-        half = 0.5 * safety_radius
-        # Walls +y, -y, +x, -x: coefficient rows (4N, 2) on (l_k, r_k) and distances.
-        coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
-        margin = np.concatenate(
-            (
-                ymax - half - points[1],
-                points[1] - ymin - half,
-                xmax - half - points[0],
-                points[0] - xmin - half,
-            )
+def _obstacle_rows(
+    points: np.ndarray,
+    B: np.ndarray,
+    obstacles: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    disturbance: float,
+    cutoff: float | None,
+    margin: float | None,
+) -> RowBlock:
+    """Rows keeping each projected point ``safety_radius`` from each obstacle point ``(2, M)``,
+    robust to the disturbance, as :func:`_pair_rows` with one moving point."""
+    robot, point = point_pairs(points, obstacles, cutoff)
+    e = (points[:, robot] - obstacles[:, point]).T  # (K, 2)
+    a = 2.0 * np.einsum("ka,kab->kb", e, B[robot])
+    spread = np.abs(a).sum(axis=1)
+    barrier = barrier_gain * (np.einsum("ka,ka->k", e, e) - safety_radius**2) ** 3
+    if margin is not None:
+        keep = barrier < margin * spread
+        robot, a, spread, barrier = robot[keep], a[keep], spread[keep], barrier[keep]
+    return RowBlock(
+        np.repeat(np.arange(robot.size), 2),
+        np.column_stack((2 * robot, 2 * robot + 1)).ravel(),
+        -a.ravel(),
+        barrier - disturbance * spread,
+    )
+
+
+def _wall_rows(
+    points: np.ndarray,
+    B: np.ndarray,
+    boundary: np.ndarray,
+    barrier_gain: float,
+    safety_radius: float,
+    w_test: float | None,
+) -> RowBlock:
+    """Wall rows on the projected points, ``r / 2`` inside, walls +y, -y, +x, -x (no
+    disturbance margin); only those that can bind with wheel speeds within ``w_test`` (all
+    when None)."""
+    n = points.shape[1]
+    xmin, xmax, ymin, ymax = boundary
+    half = 0.5 * safety_radius
+    # Walls +y, -y, +x, -x: coefficient rows (4N, 2) on (l_k, r_k) and distances.
+    coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
+    margin = np.concatenate(
+        (
+            ymax - half - points[1],
+            points[1] - ymin - half,
+            xmax - half - points[0],
+            points[0] - xmin - half,
         )
-        robot = np.tile(np.arange(n), 4)
-        wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
-        if prune:
-            keep_wall = wall_rhs < w_test * np.abs(coefficients).sum(axis=1)
-            coefficients, robot, wall_rhs = (
-                coefficients[keep_wall],
-                robot[keep_wall],
-                wall_rhs[keep_wall],
-            )
-        rows.append(np.repeat(count + np.arange(wall_rhs.size), 2))
-        cols.append(np.column_stack((2 * robot, 2 * robot + 1)).ravel())
-        vals.append(coefficients.ravel())
-        rhs.append(wall_rhs)
-        count += wall_rhs.size
-
-    if magnitude_limit is not None and magnitude_limit < wheel_radius * wheel_velocity_limit:
-        robots = np.arange(n)
-        half_r = 0.5 * wheel_radius
-        # +v <= m and -v <= m for each robot.
-        rows.append(np.repeat(count + np.arange(2 * n), 2))
-        cols.append(np.tile(np.column_stack((2 * robots, 2 * robots + 1)), (2, 1)).ravel())
-        vals.append(np.repeat([half_r, -half_r], 2 * n))
-        rhs.append(np.full(2 * n, magnitude_limit))
-
-    n_var = 2 * n
-    h = np.concatenate(rhs)
-    if h.size:
-        G = inequality_matrix(
-            np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), (h.size, n_var)
+    )
+    robot = np.tile(np.arange(n), 4)
+    wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
+    if w_test is not None:
+        keep_wall = wall_rhs < w_test * np.abs(coefficients).sum(axis=1)
+        coefficients, robot, wall_rhs = (
+            coefficients[keep_wall],
+            robot[keep_wall],
+            wall_rhs[keep_wall],
         )
-        h_vec: np.ndarray | None = h
-    else:
-        G, h_vec = None, None
-    P = sp.csc_matrix(sp.kron(sp.identity(n, format="csc"), 2.0 * Q, format="csc"))
-    u_nominal = np.linalg.solve(D, dxu_nominal)  # (2, N) wheel speeds
-    q = -2.0 * (Q @ u_nominal).reshape(n_var, order="F")
-    bound = np.full(n_var, wheel_velocity_limit)
-    return qpsolvers.Problem(P, q, G, h_vec, lb=-bound, ub=bound)
+    return RowBlock(
+        np.repeat(np.arange(wall_rhs.size), 2),
+        np.column_stack((2 * robot, 2 * robot + 1)).ravel(),
+        coefficients.ravel(),
+        wall_rhs,
+    )
+
+
+def _speed_rows(n: int, wheel_radius: float, magnitude_limit: float) -> RowBlock:
+    """``+v <= m`` and ``-v <= m`` for each robot, ``v`` the mean rim speed."""
+    robots = np.arange(n)
+    half_r = 0.5 * wheel_radius
+    return RowBlock(
+        np.repeat(np.arange(2 * n), 2),
+        np.tile(np.column_stack((2 * robots, 2 * robots + 1)), (2, 1)).ravel(),
+        np.repeat([half_r, -half_r], 2 * n),
+        np.full(2 * n, magnitude_limit),
+    )
