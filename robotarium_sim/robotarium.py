@@ -121,18 +121,7 @@ class Robotarium:
                 stacklevel=_caller_stacklevel(),
             )
 
-        # The reference simulator's attributes, which scripts read.
-        self.boundaries = list(constants.ARENA_BOUNDARIES_XYWH)
-        self.time_step = constants.TIME_STEP
-        self.robot_diameter = constants.ROBOT_DIAMETER
-        self.robot_radius = constants.ROBOT_RADIUS
-        self.wheel_radius = self.robot.wheel_radius
-        self.base_length = self.robot.base_length
-        self.max_linear_velocity = constants.MAX_LINEAR_VELOCITY
-        self.max_angular_velocity = constants.MAX_ANGULAR_VELOCITY
-        self.max_wheel_velocity = self.robot.max_wheel_speed
-        self.collision_offset = constants.COLLISION_CHECK_OFFSET
-        self.collision_diameter = constants.COLLISION_DIAMETER
+        self._set_reference_attributes()
 
         options = dict(backend_options or {})
         if backend == "pybullet":
@@ -166,6 +155,24 @@ class Robotarium:
         self._poses_read = False
         self._last_step_wall_time = time.perf_counter()
 
+        self._open_view()
+
+    def _set_reference_attributes(self) -> None:
+        """The reference simulator's attributes, which scripts read."""
+        self.boundaries = list(constants.ARENA_BOUNDARIES_XYWH)
+        self.time_step = constants.TIME_STEP
+        self.robot_diameter = constants.ROBOT_DIAMETER
+        self.robot_radius = constants.ROBOT_RADIUS
+        self.wheel_radius = self.robot.wheel_radius
+        self.base_length = self.robot.base_length
+        self.max_linear_velocity = constants.MAX_LINEAR_VELOCITY
+        self.max_angular_velocity = constants.MAX_ANGULAR_VELOCITY
+        self.max_wheel_velocity = self.robot.max_wheel_speed
+        self.collision_offset = constants.COLLISION_CHECK_OFFSET
+        self.collision_diameter = constants.COLLISION_DIAMETER
+
+    def _open_view(self) -> None:
+        """The matplotlib view (``figure``, ``axes``) when ``show_figure``; ``None`` otherwise."""
         self.figure = None
         self.axes = None
         self._view = None
