@@ -271,12 +271,8 @@ def run_testbed(
     end: a unicycle closes the sideways part of the error only by turning, so the last few
     millimetres can take long; a step limit is the practical stop there.
     """
-    from robotarium_sim.drive import scale_to_wheel_limit
+    # Long for its signature and docstring (every knob of the rps pattern); the parts are below.
     from robotarium_sim.robotarium import Robotarium
-    from robotarium_sim.utilities.barrier_certificates import (
-        create_body_safe_unicycle_certificate,
-        create_single_integrator_barrier_certificate_with_boundary,
-    )
     from robotarium_sim.utilities.transformations import create_si_to_uni_mapping
 
     pol = get_policy(policy)
@@ -288,28 +284,15 @@ def run_testbed(
     if policy_point not in ("centre", "projected"):
         raise ValueError(f"policy_point must be 'centre' or 'projected', got {policy_point!r}")
     n = settings.number_of_robots
-    if poses is None:
-        if rng is None:
-            raise ValueError("rng is required when poses is None (seeded starting poses)")
-        start_poses = initial_poses(n, rng)
-    else:
-        start_poses = np.array(poses, dtype=float)
-    if start_poses.shape != (3, n):
-        raise ValueError(f"poses must have shape (3, {n}), got shape {start_poses.shape}")
-    bounds = settings.domain.as_tuple() if boundary_points is None else boundary_points
-    barrier: Any
-    if barrier_kind == "body_safe":
-        barrier = create_body_safe_unicycle_certificate(
-            barrier_gain=barrier_gain, boundary_points=bounds, **dict(body_safe_options or {})
-        )
-    else:
-        barrier = create_single_integrator_barrier_certificate_with_boundary(
-            barrier_gain=barrier_gain,
-            safety_radius=safety_radius,
-            magnitude_limit=magnitude_limit,
-            boundary_points=bounds,
-            solver="osqp",  # the verified optimum, not the reference's early stop
-        )
+    start_poses = _start_poses(poses, rng, n)
+    barrier = _testbed_barrier(
+        barrier_kind,
+        settings.domain.as_tuple() if boundary_points is None else boundary_points,
+        barrier_gain=barrier_gain,
+        safety_radius=safety_radius,
+        magnitude_limit=magnitude_limit,
+        body_safe_options=body_safe_options,
+    )
     si_to_uni_dyn, uni_to_si_states = create_si_to_uni_mapping(
         projection_distance=projection_distance, angular_velocity_limit=angular_velocity_limit
     )
@@ -338,13 +321,8 @@ def run_testbed(
             if converged or steps >= max_steps:
                 break
             log.velocities.append(out.velocities)
-            if barrier_kind == "body_safe":
-                # The wheel limits are constraints of the certificate: sent as certified.
-                robotarium.set_velocities(ids, barrier(si_to_uni_dyn(out.velocities.T, x), x))
-            else:
-                dxi = barrier(out.velocities.T, points)
-                # Within the wheel limit by scaling, not by the testbed's per-wheel clipping.
-                robotarium.set_velocities(ids, scale_to_wheel_limit(si_to_uni_dyn(dxi, x)))
+            command = _certified(barrier_kind, barrier, si_to_uni_dyn, out.velocities.T, x, points)
+            robotarium.set_velocities(ids, command)
             robotarium.step()
             steps += 1
         # The last get_poses() is not followed by step(): the report counts the steps taken.
@@ -361,3 +339,66 @@ def run_testbed(
         safety=report,
         barrier_failures=barrier.failures,
     )
+
+
+def _start_poses(
+    poses: ArrayLike | None, rng: np.random.Generator | int | None, n: int
+) -> FloatArray:
+    """The run's starting poses ``(3, n)``: ``poses`` checked, or drawn from ``rng``."""
+    if poses is None:
+        if rng is None:
+            raise ValueError("rng is required when poses is None (seeded starting poses)")
+        start_poses = initial_poses(n, rng)
+    else:
+        start_poses = np.array(poses, dtype=float)
+    if start_poses.shape != (3, n):
+        raise ValueError(f"poses must have shape (3, {n}), got shape {start_poses.shape}")
+    return start_poses
+
+
+def _testbed_barrier(
+    barrier_kind: str,
+    bounds: ArrayLike,
+    *,
+    barrier_gain: float,
+    safety_radius: float,
+    magnitude_limit: float,
+    body_safe_options: Mapping[str, Any] | None,
+) -> Any:
+    """The certificate of `run_testbed`: body-safe on unicycle commands, or the rps
+    single-integrator certificate with boundary (solved to the verified optimum)."""
+    from robotarium_sim.utilities.barrier_certificates import (
+        create_body_safe_unicycle_certificate,
+        create_single_integrator_barrier_certificate_with_boundary,
+    )
+
+    if barrier_kind == "body_safe":
+        return create_body_safe_unicycle_certificate(
+            barrier_gain=barrier_gain, boundary_points=bounds, **dict(body_safe_options or {})
+        )
+    return create_single_integrator_barrier_certificate_with_boundary(
+        barrier_gain=barrier_gain,
+        safety_radius=safety_radius,
+        magnitude_limit=magnitude_limit,
+        boundary_points=bounds,
+        solver="osqp",  # the verified optimum, not the reference's early stop
+    )
+
+
+def _certified(
+    barrier_kind: str,
+    barrier: Any,
+    si_to_uni_dyn: Any,
+    dxi: FloatArray,
+    x: FloatArray,
+    points: FloatArray,
+) -> FloatArray:
+    """The unicycle command ``(2, N)`` sent for the policy's velocities ``dxi`` ``(2, N)`` at
+    poses ``x`` ``(3, N)`` (``points`` the projected points)."""
+    if barrier_kind == "body_safe":
+        # The wheel limits are constraints of the certificate: sent as certified.
+        return barrier(si_to_uni_dyn(dxi, x), x)
+    from robotarium_sim.drive import scale_to_wheel_limit
+
+    # Within the wheel limit by scaling, not by the testbed's per-wheel clipping.
+    return scale_to_wheel_limit(si_to_uni_dyn(barrier(dxi, points), x))
