@@ -278,6 +278,52 @@ def _chunk_cells(
     diag: float,
 ) -> list[CellBoundary]:
     """Cells of the robots in ``chunk``, their curves padded to ``k_max``."""
+    anchor, tangent, kappa, labels, valid = _chunk_curves(p, kind, w, near, chunk, k_max, dom)
+    starts, stops, ok = _split_pieces(anchor, tangent, kappa, valid, diag)
+    ci, ki, s0, s1, q_mid, own = _boundary_pieces(
+        p, rho, chunk, dom, diag, anchor, tangent, kappa, valid, starts, stops, ok
+    )
+    # The robots left out hold strictly at every point of the cell; check them at the survivors.
+    if ci.size:
+        others = active[None, :] & ~near[own]
+        others[np.arange(own.size), own] = False
+        everyone = np.arange(p.shape[0])[:, None]
+        cost = _pair_costs(p, kind, w, everyone, q_mid[None, :, :])  # (N, Q)
+        mine = cost[own, np.arange(own.size)]
+        beaten = np.any(others.T & (cost < mine[None, :]), axis=0)
+        ci, ki, s0, s1 = (a[~beaten] for a in (ci, ki, s0, s1))
+
+    out = []
+    bounds = np.searchsorted(ci, np.arange(len(chunk) + 1))
+    for r, i in enumerate(chunk):
+        sl = slice(bounds[r], bounds[r + 1])
+        kc = ki[sl]
+        out.append(
+            CellBoundary(
+                robot=int(i),
+                anchor=anchor[r, kc],
+                tangent=tangent[r, kc],
+                curvature=kappa[r, kc],
+                start=s0[sl],
+                stop=s1[sl],
+                neighbor=labels[r, kc],
+            )
+        )
+    return out
+
+
+def _chunk_curves(
+    p: FloatArray,
+    kind: str,
+    w: FloatArray,
+    near: NDArray[np.bool_],
+    chunk: list[int],
+    k_max: int,
+    dom: tuple[float, ...],
+) -> tuple[FloatArray, FloatArray, FloatArray, NDArray[np.intp], NDArray[np.bool_]]:
+    """The curves of each cell of ``chunk``, padded to ``k_max``: the four edges, then the
+    bisectors with its ``near`` robots: anchors and tangents ``(C, k_max, 2)``, curvatures,
+    labels (the neighbour, edges negative, padding -99) and which are valid."""
     c = len(chunk)
     anchor = np.zeros((c, k_max, 2))
     tangent = np.zeros((c, k_max, 2))
@@ -295,7 +341,19 @@ def _chunk_cells(
     labels[rows, slot] = js
     valid[:, :4] = True
     valid[rows, slot] = True
+    return anchor, tangent, kappa, labels, valid
 
+
+def _split_pieces(
+    anchor: FloatArray,
+    tangent: FloatArray,
+    kappa: FloatArray,
+    valid: NDArray[np.bool_],
+    diag: float,
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Each curve cut at its crossings with the cell's other curves: piece starts and stops
+    ``(C, K, S)`` (arc length; a closed curve's last piece wraps) and which pieces exist."""
+    c, k_max = kappa.shape
     # Split points: crossings of every pair, solved on the lower-indexed curve.
     s_a, s_b = curves.intersect(
         anchor[:, :, None, :],
@@ -334,10 +392,33 @@ def _chunk_cells(
             & (stops - starts > MIN_PIECE * diag)
             & valid[..., None]
         )
-    starts = np.where(ok, starts, 0.0)
-    stops = np.where(ok, stops, 0.0)
+    return np.where(ok, starts, 0.0), np.where(ok, stops, 0.0), ok
 
-    # Cheap tests first (the rectangle and the disk of reach), then every curve of the cell.
+
+_Pieces = tuple[
+    NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray, FloatArray, NDArray[np.intp]
+]
+
+
+def _boundary_pieces(
+    p: FloatArray,
+    rho: FloatArray,
+    chunk: list[int],
+    dom: tuple[float, ...],
+    diag: float,
+    anchor: FloatArray,
+    tangent: FloatArray,
+    kappa: FloatArray,
+    valid: NDArray[np.bool_],
+    starts: FloatArray,
+    stops: FloatArray,
+    ok: NDArray[np.bool_],
+) -> tuple[
+    NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray, FloatArray, NDArray[np.intp]
+]:
+    """The pieces on the cells' boundaries, cheap tests first (the rectangle, the disk of
+    reach), then the cell's side of every other curve. Per piece: its cell (chunk row), curve,
+    start, stop, midpoint ``(Q, 2)`` and robot."""
     ci, ki, mi = np.nonzero(ok)
     s0, s1 = starts[ci, ki, mi], stops[ci, ki, mi]
     mid = 0.5 * (s0 + s1)
@@ -358,54 +439,43 @@ def _chunk_cells(
     small = np.abs(h) <= tie_tol
     if np.any(small):
         qi, li = np.nonzero(small)
-        cq, kq = ci[qi], ki[qi]
-        length = s1[qi] - s0[qi]
-        coincident = np.ones(qi.size, dtype=bool)
-        clearest = np.zeros(qi.size)  # H at the quarter point farthest from the other curve
-        for frac in (0.25, 0.75):
-            q = curves.points(
-                anchor[cq, kq], tangent[cq, kq], kappa[cq, kq], s0[qi] + frac * length
-            )
-            hq = curves.side(anchor[cq, li], tangent[cq, li], kappa[cq, li], q)
-            coincident &= np.abs(hq) <= tie_tol
-            clearest = np.where(np.abs(hq) > np.abs(clearest), hq, clearest)
-        grad = curves.side_gradient(anchor[cq, li], tangent[cq, li], kappa[cq, li], q_mid[qi])
-        normal = curves.rot90(curves.tangents(tangent[cq, kq], kappa[cq, kq], mid[qi]))
-        same = np.sum(grad * normal, axis=-1) > 0
-        # Coincident curves with the same side: the piece is kept on the lowest-indexed one.
-        # Otherwise the other curve only touches (or nearly touches) the piece near its
-        # midpoint without crossing it, so any other point of the piece decides.
-        passes[qi, li] = np.where(coincident, same & (li > kq), clearest > 0)
+        passes[qi, li] = _near_ties(
+            anchor, tangent, kappa, ci[qi], ki[qi], li, s0[qi], s1[qi], mid[qi], q_mid[qi], tie_tol
+        )
+    kk = np.arange(kappa.shape[1])
     ignore = ~valid[ci] | (kk[None, :] == ki[:, None])
     keep = np.all(passes | ignore, axis=-1)
-    ci, ki, s0, s1, q_mid, own = (a[keep] for a in (ci, ki, s0, s1, q_mid, own))
-    # The robots left out hold strictly at every point of the cell; check them at the survivors.
-    if ci.size:
-        others = active[None, :] & ~near[own]
-        others[np.arange(own.size), own] = False
-        everyone = np.arange(p.shape[0])[:, None]
-        cost = _pair_costs(p, kind, w, everyone, q_mid[None, :, :])  # (N, Q)
-        mine = cost[own, np.arange(own.size)]
-        beaten = np.any(others.T & (cost < mine[None, :]), axis=0)
-        ci, ki, s0, s1 = (a[~beaten] for a in (ci, ki, s0, s1))
+    return ci[keep], ki[keep], s0[keep], s1[keep], q_mid[keep], own[keep]
 
-    out = []
-    bounds = np.searchsorted(ci, np.arange(c + 1))
-    for r, i in enumerate(chunk):
-        sl = slice(bounds[r], bounds[r + 1])
-        kc = ki[sl]
-        out.append(
-            CellBoundary(
-                robot=int(i),
-                anchor=anchor[r, kc],
-                tangent=tangent[r, kc],
-                curvature=kappa[r, kc],
-                start=s0[sl],
-                stop=s1[sl],
-                neighbor=labels[r, kc],
-            )
-        )
-    return out
+
+def _near_ties(
+    anchor: FloatArray,
+    tangent: FloatArray,
+    kappa: FloatArray,
+    cq: NDArray[np.intp],
+    kq: NDArray[np.intp],
+    li: NDArray[np.intp],
+    s0: FloatArray,
+    s1: FloatArray,
+    mid: FloatArray,
+    q_mid: FloatArray,
+    tie_tol: float,
+) -> NDArray[np.bool_]:
+    """Whether pieces ``(cq, kq)`` with midpoints within ``tie_tol`` of curve ``li`` pass it:
+    coincident curves with the same side keep the piece on the lowest-indexed one; otherwise
+    the other curve only touches the piece near its midpoint, so any other point decides."""
+    length = s1 - s0
+    coincident = np.ones(cq.size, dtype=bool)
+    clearest = np.zeros(cq.size)  # H at the quarter point farthest from the other curve
+    for frac in (0.25, 0.75):
+        q = curves.points(anchor[cq, kq], tangent[cq, kq], kappa[cq, kq], s0 + frac * length)
+        hq = curves.side(anchor[cq, li], tangent[cq, li], kappa[cq, li], q)
+        coincident &= np.abs(hq) <= tie_tol
+        clearest = np.where(np.abs(hq) > np.abs(clearest), hq, clearest)
+    grad = curves.side_gradient(anchor[cq, li], tangent[cq, li], kappa[cq, li], q_mid)
+    normal = curves.rot90(curves.tangents(tangent[cq, kq], kappa[cq, kq], mid))
+    same = np.sum(grad * normal, axis=-1) > 0
+    return np.where(coincident, same & (li > kq), clearest > 0)
 
 
 def mw_cells(
