@@ -5,12 +5,18 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Protocol
 
 from robotarium_sim.backends import BACKENDS
 
 if TYPE_CHECKING:
     from robotarium_experiments.plan import Plan
+
+
+class _Commands(Protocol):
+    """What `_build_parser` adds subcommands to (argparse's subparsers action)."""
+
+    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser: ...
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -19,7 +25,16 @@ def _build_parser() -> argparse.ArgumentParser:
         description="The Robotarium testbed emulated in PyBullet.",
     )
     commands = parser.add_subparsers(dest="command", required=True)
+    _add_script(commands)
+    _add_run(commands)
+    _add_validate(commands)
+    _add_sweep(commands)
+    _add_check(commands)
+    return parser
 
+
+def _add_script(commands: _Commands) -> None:
+    """`robotarium-sim script`: an unmodified rps script on the emulated testbed."""
     script = commands.add_parser(
         "script",
         help="run an unmodified Robotarium (rps) script on the emulated testbed",
@@ -60,6 +75,9 @@ def _build_parser() -> argparse.ArgumentParser:
         help="say on stderr, in one line, which release the script runs as and why",
     )
 
+
+def _add_run(commands: _Commands) -> None:
+    """`robotarium-sim run`: a scenario file into a run directory."""
     run = commands.add_parser(
         "run",
         help="run a scenario file (e.g. scenarios/paper.yaml) into a run directory",
@@ -77,6 +95,9 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_force(run)
     run.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
 
+
+def _add_validate(commands: _Commands) -> None:
+    """`robotarium-sim validate`: a scenario checked, not run."""
     validate = commands.add_parser(
         "validate",
         help="check a scenario file without running it",
@@ -93,6 +114,9 @@ def _build_parser() -> argparse.ArgumentParser:
         help="print the resolved scenario (every default filled in) as YAML",
     )
 
+
+def _add_sweep(commands: _Commands) -> None:
+    """`robotarium-sim sweep`: a sweep file on Dask (or serially)."""
     sweep = commands.add_parser(
         "sweep",
         help="run a sweep file: one scenario over many seeds and field values, on Dask",
@@ -118,6 +142,10 @@ def _build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--quiet", "-q", action="store_true", help="no progress on stderr")
     _add_force(sweep)
 
+
+def _add_check(commands: _Commands) -> None:
+    """`robotarium-sim check` (is a run directory complete) and `evidence` (sweeps against
+    Table II)."""
     check = commands.add_parser(
         "check",
         help="say whether a run directory is complete, and what is missing if not",
@@ -137,7 +165,6 @@ def _build_parser() -> argparse.ArgumentParser:
     )
     evidence.add_argument("sweeps", nargs="+", metavar="DIR", help="sweep directories")
     evidence.add_argument("--out", metavar="DIR", default="evidence", help="output directory")
-    return parser
 
 
 def _add_force(parser: argparse.ArgumentParser) -> None:
