@@ -112,58 +112,103 @@ def draw_response(
     clipped: dict[str, int] = {}
     top = 0.0
     for k, (name, ax) in enumerate(zip(names, hist_axes, strict=True)):
-        result = responses[name]
-        color = policy_color(name, k)
         r = ratios[k][np.isfinite(ratios[k])]
-        captured = result.captured
-        abandoned = result.abandoned & ~captured
-        count = {
-            "events": m,
-            "captured": int(captured.sum()),
-            "ratios": int(r.size),
-            "abandoned": int(abandoned.sum()),
-            "unserved": int((~captured & ~abandoned).sum()),
-        }
-        counts[name] = count
+        counts[name] = _event_counts(responses[name], r, m)
         clipped[name] = int(np.sum((r < lo) | (r > hi)))
-        median = float(np.median(r)) if r.size else math.nan
-        medians[name] = median
-        ax.hist(
-            np.clip(r, lo, hi), bins=bins, color=color, alpha=0.55, edgecolor=color,
-            linewidth=1.0,
-        )  # fmt: skip
-        ax.axvline(1.0, color="black", linewidth=1.4)
-        lines = [f"{count['ratios']} ratios of {m} events"]
-        if r.size:
-            ax.axvline(median, color=color, linestyle="--", linewidth=2.2)
-            lines.insert(0, f"median {median:.3f} (dashed)")
-        else:
-            lines.insert(0, "no event reached")
-        lines.append(f"{count['abandoned']} abandoned (no measured time)")
-        if count["unserved"]:
-            lines.append(f"{count['unserved']} never reached (run stopped)")
-        if clipped[name]:
-            lines.append(f"{clipped[name]} outside [{lo:.2f}, {hi:.2f}], in the edge bins")
-        ax.text(
-            0.985, 0.94, "\n".join(lines), transform=ax.transAxes, ha="right", va="top",
-            fontsize=9, bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85},
-        )  # fmt: skip
-        ax.set_title(policy_name(name), loc="left", fontsize=11, color=color)
-        ax.set_ylabel("events")
-        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-        ax.grid(True, alpha=0.3)
-        ok = captured & np.isfinite(result.measured) & np.isfinite(result.predicted)
-        gave_up = abandoned & np.isfinite(result.predicted)
-        shown = np.concatenate([result.measured[ok], result.predicted[ok | gave_up], [0.0]])
-        top = max(top, float(shown.max()))
+        medians[name] = _draw_histogram(ax, name, k, r, bins, counts[name], clipped[name])
+        top = max(top, _largest_time(responses[name]))
     for ax in hist_axes[:-1]:
         ax.tick_params(labelbottom=False)
     hist_axes[-1].set_xlim(lo, hi)
     hist_axes[-1].set_xlabel("measured / predicted travel time (1: as the d/v model says)")
-    top = 1.06 * top if top > 0 else 1.0
+    _draw_scatter(scatter, responses, counts, 1.06 * top if top > 0 else 1.0)
+    fig.suptitle(title or f"Response to {m} events: measured travel time against d/v")
+    return ResponseDrawing(
+        medians=medians,
+        counts=counts,
+        bins=bins,
+        clipped=clipped,
+        histogram_axes=hist_axes,
+        scatter_axes=scatter,
+    )
+
+
+def _event_counts(result: ResponseResult, r: FloatArray, m: int) -> dict[str, int]:
+    """Events, captured, ratios (``r`` the finite ones), abandoned and never reached."""
+    captured = result.captured
+    abandoned = result.abandoned & ~captured
+    return {
+        "events": m,
+        "captured": int(captured.sum()),
+        "ratios": int(r.size),
+        "abandoned": int(abandoned.sum()),
+        "unserved": int((~captured & ~abandoned).sum()),
+    }
+
+
+def _largest_time(result: ResponseResult) -> float:
+    """The largest time the scatter shows for ``result`` (measured or predicted), or 0."""
+    captured = result.captured
+    abandoned = result.abandoned & ~captured
+    ok = captured & np.isfinite(result.measured) & np.isfinite(result.predicted)
+    gave_up = abandoned & np.isfinite(result.predicted)
+    shown = np.concatenate([result.measured[ok], result.predicted[ok | gave_up], [0.0]])
+    return float(shown.max())
+
+
+def _draw_histogram(
+    ax: Axes,
+    name: str,
+    k: int,
+    r: FloatArray,
+    bins: FloatArray,
+    count: dict[str, int],
+    clipped: int,
+) -> float:
+    """Policy ``name``'s (``k``-th) histogram of its finite ratios ``r`` on ``ax``, ratio 1 and
+    the median drawn and the counts written; returns the median (NaN without ratios)."""
+    color = policy_color(name, k)
+    lo, hi = float(bins[0]), float(bins[-1])
+    m = count["events"]
+    median = float(np.median(r)) if r.size else math.nan
+    ax.hist(
+        np.clip(r, lo, hi), bins=bins, color=color, alpha=0.55, edgecolor=color,
+        linewidth=1.0,
+    )  # fmt: skip
+    ax.axvline(1.0, color="black", linewidth=1.4)
+    lines = [f"{count['ratios']} ratios of {m} events"]
+    if r.size:
+        ax.axvline(median, color=color, linestyle="--", linewidth=2.2)
+        lines.insert(0, f"median {median:.3f} (dashed)")
+    else:
+        lines.insert(0, "no event reached")
+    lines.append(f"{count['abandoned']} abandoned (no measured time)")
+    if count["unserved"]:
+        lines.append(f"{count['unserved']} never reached (run stopped)")
+    if clipped:
+        lines.append(f"{clipped} outside [{lo:.2f}, {hi:.2f}], in the edge bins")
+    ax.text(
+        0.985, 0.94, "\n".join(lines), transform=ax.transAxes, ha="right", va="top",
+        fontsize=9, bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85},
+    )  # fmt: skip
+    ax.set_title(policy_name(name), loc="left", fontsize=11, color=color)
+    ax.set_ylabel("events")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.grid(True, alpha=0.3)
+    return median
+
+
+def _draw_scatter(
+    scatter: Axes,
+    responses: Mapping[str, ResponseResult],
+    counts: Mapping[str, dict[str, int]],
+    top: float,
+) -> None:
+    """Measured against predicted travel time of every policy on ``scatter`` up to ``top``
+    seconds: y = x, the reached events, the abandoned ones as x on the top edge."""
     scatter.plot([0.0, top], [0.0, top], color="black", linewidth=1.2, zorder=2)
     any_abandoned = False
-    for k, name in enumerate(names):
+    for k, name in enumerate(responses):
         result = responses[name]
         color = policy_color(name, k)
         count = counts[name]
@@ -199,15 +244,6 @@ def draw_response(
             )
         )  # fmt: skip
     scatter.legend(handles=handles, loc="lower right", fontsize=9)
-    fig.suptitle(title or f"Response to {m} events: measured travel time against d/v")
-    return ResponseDrawing(
-        medians=medians,
-        counts=counts,
-        bins=bins,
-        clipped=clipped,
-        histogram_axes=hist_axes,
-        scatter_axes=scatter,
-    )
 
 
 def figure_response(
