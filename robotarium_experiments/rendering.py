@@ -15,12 +15,12 @@ import numpy as np
 
 from coverage_policies.array_types import FloatArray
 from coverage_policies.response import STATION_TOLERANCE, ResponseResult
-from robotarium_experiments.outputs import PUBLISHED_TABLE2
 from robotarium_experiments.plan import Plan
 from robotarium_experiments.progress import Progress
 from robotarium_experiments.results import PolicyOutcome
 from robotarium_experiments.results_schema import VideoEntry
 from robotarium_experiments.run_state import RunState
+from robotarium_experiments.tables import PUBLISHED_TABLE2
 
 
 def _fig3_pair(speeds: FloatArray) -> tuple[int, int] | None:

@@ -19,8 +19,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from robotarium_experiments.outputs import PUBLISHED_TABLE2, atomic_path, atomic_write_text
+from robotarium_experiments.outputs import atomic_path, atomic_write_text
 from robotarium_experiments.sweep.stats import mean_ci, policy_times
+from robotarium_experiments.tables import PUBLISHED_TABLE2
 
 #: Table II at 100,000 targets (s).
 PUBLISHED_TIMES = PUBLISHED_TABLE2[100_000]
