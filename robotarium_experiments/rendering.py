@@ -32,15 +32,44 @@ def render_figures(state: RunState, progress: Progress) -> None:
     """The figures of the run into ``figures/``; one that fails is noted, not fatal.
 
     Each job is a file name and a call that writes that figure to the path it is given (the
-    figure functions write atomically).
+    figure functions write atomically). The figure functions are looked up in
+    `robotarium_experiments.figures` when a job runs.
     """
     from robotarium_experiments import figures as fig
 
+    jobs = _start_jobs(state, fig) + _run_jobs(state, fig) + _target_jobs(state, fig)
+    for mode, responses in state.responses_by_mode().items():
+        title = _response_title(state.plan, mode)
+        jobs.append(
+            (
+                f"response_{mode}.png",
+                lambda path, r=responses, t=title: fig.figure_response(path, r, title=t),
+            )
+        )
+    directory = state.directory / "figures"
+    directory.mkdir(exist_ok=True)
+    for filename, write in jobs:
+        rel = f"figures/{filename}"
+        try:
+            write(directory / filename)
+        except Exception as error:  # a broken figure must not lose the run
+            state.failures.append(f"{rel} failed: {type(error).__name__}: {error}")
+            progress.note(state.failures[-1])
+            continue
+        state.figures.append(rel)
+    progress.note(f"figures: {len(state.figures)} written to {directory}")
+
+
+_Job = tuple[str, Callable[[Path], Any]]
+
+
+def _start_jobs(state: RunState, fig: Any) -> list[_Job]:
+    """Fig. 1 and 2 (the cells at the initial poses), Fig. 3 and 4 (two robots) unless every
+    robot has the same speed (then a note says so)."""
     plan = state.plan
     density, domain = plan.settings.density, plan.settings.domain.as_tuple()
     p0 = plan.initial_poses[:2].T
-    outcomes = state.outcomes
-    jobs: list[tuple[str, Callable[[Path], Any]]] = [
+    jobs: list[_Job] = [
         (
             "fig1_voronoi.png",
             lambda path: fig.figure_partition(
@@ -85,6 +114,14 @@ def render_figures(state: RunState, progress: Progress) -> None:
         state.notes.append(
             "fig3_two_robots.png and fig4_lemma2.png skipped: all robots have the same speed"
         )
+    return jobs
+
+
+def _run_jobs(state: RunState, fig: Any) -> list[_Job]:
+    """Fig. 5 (the final formations), the trajectories and the costs of the finished runs."""
+    plan, outcomes = state.plan, state.outcomes
+    density, domain = plan.settings.density, plan.settings.domain.as_tuple()
+    jobs: list[_Job] = []
     if outcomes:
         finals = {n: o.final_poses[:, :2] for n, o in outcomes.items()}
         cells = {n: (o.kind, o.cell_weights) for n, o in outcomes.items()}
@@ -103,6 +140,14 @@ def render_figures(state: RunState, progress: Progress) -> None:
         ]
         costs = {n: o.run.costs for n, o in outcomes.items()}
         jobs.append(("costs.png", lambda path: fig.figure_costs(path, costs, plan.dt)))
+    return jobs
+
+
+def _target_jobs(state: RunState, fig: Any) -> list[_Job]:
+    """Fig. 6 (the target sets), Table II and the time distributions once targets are scored."""
+    plan, outcomes = state.plan, state.outcomes
+    density, domain = plan.settings.density, plan.settings.domain.as_tuple()
+    jobs: list[_Job] = []
     if state.targets is not None and len(state.targets.sets):
         sets = list(state.targets.sets)
         jobs.append(
@@ -128,26 +173,7 @@ def render_figures(state: RunState, progress: Progress) -> None:
                     lambda path: fig.figure_time_distributions(path, times),
                 )
             )
-    for mode, responses in state.responses_by_mode().items():
-        title = _response_title(plan, mode)
-        jobs.append(
-            (
-                f"response_{mode}.png",
-                lambda path, r=responses, t=title: fig.figure_response(path, r, title=t),
-            )
-        )
-    directory = state.directory / "figures"
-    directory.mkdir(exist_ok=True)
-    for filename, write in jobs:
-        rel = f"figures/{filename}"
-        try:
-            write(directory / filename)
-        except Exception as error:  # a broken figure must not lose the run
-            state.failures.append(f"{rel} failed: {type(error).__name__}: {error}")
-            progress.note(state.failures[-1])
-            continue
-        state.figures.append(rel)
-    progress.note(f"figures: {len(state.figures)} written to {directory}")
+    return jobs
 
 
 def _response_title(plan: Plan, mode: str) -> str:
