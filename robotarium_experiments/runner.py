@@ -1,7 +1,5 @@
 """Run a scenario: every policy from the same start, then targets, tables, figures, video.
 
-Phases, each timed into provenance.json:
-
 The phases live in their own modules: coverage_phase (policies, targets), response_phase,
 run_state (results.json and the files), rendering (figures, videos); this one runs them in
 order. Phases, each timed into provenance.json:
@@ -24,7 +22,7 @@ what finished, then re-raised.
 from __future__ import annotations
 
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -153,22 +151,7 @@ def execute(
     started = now_iso()
     state = RunState(plan=plan, directory=d)
 
-    def write_provenance(status: str) -> None:
-        atomic_write_json(
-            d / "provenance.json",
-            provenance(
-                seed=sc.seed,
-                scenario_name=sc.run_name,
-                scenario_file=scenario_file,
-                overrides=overrides,
-                started=started,
-                phases=timer.phases,
-                total=timer.total,
-                status=status,
-                argv=argv,
-                rendering=state.video_renderers,
-            ),
-        )
+    write_provenance = _provenance_writer(state, timer, started, scenario_file, overrides, argv)
 
     atomic_write_text(
         d / "scenario.yaml", f"# resolved scenario {sc.run_name}\n" + dump_scenario(sc)
@@ -176,60 +159,18 @@ def execute(
     write_provenance("running")
     for warning in plan.warnings:
         progress.warn(warning)
-    phase = "policies"
     error: BaseException | None = None
-
-    def enter(name: str) -> str:
-        mark_phase(state, name)
-        return name
-
+    entered = ["policies"]  # the phase an exception lands in: the last one fully entered
     try:
-        phase = enter("policies")
-        for policy in plan.policies:
-            observer = progress.policy(policy.name, sc.stop.max_steps, sc.stop.tolerance)
-            with timer.phase(f"policy:{policy.name}"):
-                outcome = run_policy(plan, policy, observer)
-            state.outcomes[policy.name] = outcome
-            progress.finish(_finish_line(policy.name, outcome))
-            warning = non_convergence_warning(policy.name, outcome)
-            if warning is not None:
-                state.warnings.append(warning)
-                progress.warn(warning)
-        phase = enter("targets")
-        with timer.phase("targets"):
-            _score_all(state, progress)
-        if sc.response is not None:
-            # The coverage results go to disk before the long response phase, then again.
-            phase = enter("write")
-            with timer.phase("write"):
-                write_state(state)
-            phase = enter("response")
-            _respond_all(state, progress, timer)
-        phase = enter("write")
-        with timer.phase("write"):
-            write_state(state)
-        if sc.outputs.figures:
-            phase = enter("figures")
-            with timer.phase("figures"):
-                render_figures(state, progress)
-        if want_video:
-            phase = enter("video")
-            with timer.phase("video"):
-                render_videos(state, progress)
+        _run_phases(state, progress, timer, entered, want_video=want_video)
         state.status = "complete"
     except KeyboardInterrupt:
+        phase = entered[-1]
         state.status, state.stopped_during = "interrupted", phase
         progress.note(f"interrupted during {phase}; writing what finished")
-        if not state.scored and state.outcomes:
-            try:
-                with timer.phase("targets"):
-                    _score_all(state, progress)
-            except KeyboardInterrupt:
-                state.targets, state.scored = None, False
-                for o in state.outcomes.values():
-                    o.targets, o.target_sets = {}, []
+        _score_what_finished(state, progress, timer)
     except Exception as exc:
-        state.status, state.stopped_during = "failed", phase
+        state.status, state.stopped_during = "failed", entered[-1]
         state.error = f"{type(exc).__name__}: {exc}"
         atomic_write_text(d / "error.txt", traceback.format_exc())
         error = exc
@@ -248,3 +189,103 @@ def execute(
     else:
         code = EXIT_OK
     return RunReport(directory=d, status=state.status, exit_code=code, results=build_results(state))
+
+
+def _run_phases(
+    state: RunState,
+    progress: Progress,
+    timer: PhaseTimer,
+    entered: list[str],
+    *,
+    want_video: bool,
+) -> None:
+    """The phases in order, each entered with `mark_phase` and then appended to ``entered``."""
+    sc = state.plan.scenario
+
+    def enter(name: str) -> None:
+        mark_phase(state, name)
+        entered.append(name)
+
+    enter("policies")
+    _run_policies(state, progress, timer)
+    enter("targets")
+    with timer.phase("targets"):
+        _score_all(state, progress)
+    if sc.response is not None:
+        # The coverage results go to disk before the long response phase, then again.
+        enter("write")
+        with timer.phase("write"):
+            write_state(state)
+        enter("response")
+        _respond_all(state, progress, timer)
+    enter("write")
+    with timer.phase("write"):
+        write_state(state)
+    if sc.outputs.figures:
+        enter("figures")
+        with timer.phase("figures"):
+            render_figures(state, progress)
+    if want_video:
+        enter("video")
+        with timer.phase("video"):
+            render_videos(state, progress)
+
+
+def _provenance_writer(
+    state: RunState,
+    timer: PhaseTimer,
+    started: str,
+    scenario_file: str | Path | None,
+    overrides: Sequence[str],
+    argv: Sequence[str] | None,
+) -> Callable[[str], None]:
+    """``write(status)``: provenance.json of the run so far, with ``status``."""
+    sc = state.plan.scenario
+
+    def write_provenance(status: str) -> None:
+        atomic_write_json(
+            state.directory / "provenance.json",
+            provenance(
+                seed=sc.seed,
+                scenario_name=sc.run_name,
+                scenario_file=scenario_file,
+                overrides=overrides,
+                started=started,
+                phases=timer.phases,
+                total=timer.total,
+                status=status,
+                argv=argv,
+                rendering=state.video_renderers,
+            ),
+        )
+
+    return write_provenance
+
+
+def _run_policies(state: RunState, progress: Progress, timer: PhaseTimer) -> None:
+    """Every policy of the plan from the same start, with its line and any non-convergence
+    warning."""
+    plan, sc = state.plan, state.plan.scenario
+    for policy in plan.policies:
+        observer = progress.policy(policy.name, sc.stop.max_steps, sc.stop.tolerance)
+        with timer.phase(f"policy:{policy.name}"):
+            outcome = run_policy(plan, policy, observer)
+        state.outcomes[policy.name] = outcome
+        progress.finish(_finish_line(policy.name, outcome))
+        warning = non_convergence_warning(policy.name, outcome)
+        if warning is not None:
+            state.warnings.append(warning)
+            progress.warn(warning)
+
+
+def _score_what_finished(state: RunState, progress: Progress, timer: PhaseTimer) -> None:
+    """After an interrupt: score the finished formations if the targets phase did not; a second
+    interrupt there leaves them unscored."""
+    if not state.scored and state.outcomes:
+        try:
+            with timer.phase("targets"):
+                _score_all(state, progress)
+        except KeyboardInterrupt:
+            state.targets, state.scored = None, False
+            for o in state.outcomes.values():
+                o.targets, o.target_sets = {}, []
