@@ -183,6 +183,34 @@ def check_directory(
     if not entries:
         return []
     ours = {v.id: _plain(v.overrides) for v in variants}
+    listed = _listed_variants(d, entries)
+    done = done_ids(d)
+    foreign = [i for i in listed if i not in ours]
+    changed = [i for i in listed if i in ours and _plain(listed[i]) != ours[i]]
+    stray = sorted(done - ours.keys() - set(foreign))
+    yaml_path = d / "sweep.yaml"
+    yaml_differs = (
+        sweep_text is not None
+        and yaml_path.is_file()
+        and yaml_path.read_text(encoding="utf-8") != sweep_text
+    )
+    if foreign or changed or stray:
+        raise _another_sweep(d, listed, ours, done, foreign, changed, stray, yaml_differs)
+    notes = []
+    if yaml_differs:
+        notes.append(
+            "sweep.yaml differs from the one saved there, but every variant it lists is one "
+            "of this sweep: its runs are kept"
+        )
+    added = len(ours.keys() - listed.keys())
+    if listed and added:
+        notes.append(f"{added} variants are new since the last start")
+    return notes
+
+
+def _listed_variants(d: Path, entries: list[str]) -> dict[str, Any]:
+    """The overrides by variant id of the sweep in ``d`` (its variants.json; none without one,
+    where the directory may hold only a sweep's entries)."""
     listed: dict[str, Any] = {}
     if (d / "variants.json").is_file():
         try:
@@ -199,48 +227,40 @@ def check_directory(
             raise SweepDirectoryError(
                 d, f"is not empty and holds no sweep (no variants.json; {strangers[0]!r}{more})"
             )
-    done = done_ids(d)
-    foreign = [i for i in listed if i not in ours]
-    changed = [i for i in listed if i in ours and _plain(listed[i]) != ours[i]]
-    stray = sorted(done - ours.keys() - set(foreign))
-    yaml_path = d / "sweep.yaml"
-    yaml_differs = (
-        sweep_text is not None
-        and yaml_path.is_file()
-        and yaml_path.read_text(encoding="utf-8") != sweep_text
-    )
-    if foreign or changed or stray:
-        parts = ["sweep.yaml differs"] if yaml_differs else []
-        if foreign:
-            n_done = sum(i in done for i in foreign)
-            parts.append(
-                f"{len(foreign)} of its {len(listed)} variants are not in this sweep "
-                f"({n_done} of them done), e.g. {foreign[0]}"
-            )
-        if changed:
-            i = changed[0]
-            parts.append(
-                f"{len(changed)} variants have other overrides, e.g. {i}: {listed[i]} there, "
-                f"{ours[i]} here"
-            )
-        if stray:
-            parts.append(
-                f"runs/ holds {len(stray)} runs of variants that are not in this sweep, "
-                f"e.g. {stray[0]}"
-            )
-        theirs = done & {*foreign, *changed, *stray}
-        what = "runs of another sweep" if theirs else "another sweep"
-        raise SweepDirectoryError(d, f"holds {what} ({'; '.join(parts)})")
-    notes = []
-    if yaml_differs:
-        notes.append(
-            "sweep.yaml differs from the one saved there, but every variant it lists is one "
-            "of this sweep: its runs are kept"
+    return listed
+
+
+def _another_sweep(
+    d: Path,
+    listed: dict[str, Any],
+    ours: dict[str, Any],
+    done: set[str],
+    foreign: list[str],
+    changed: list[str],
+    stray: list[str],
+    yaml_differs: bool,
+) -> SweepDirectoryError:
+    """The error saying how the sweep in ``d`` differs from this one."""
+    parts = ["sweep.yaml differs"] if yaml_differs else []
+    if foreign:
+        n_done = sum(i in done for i in foreign)
+        parts.append(
+            f"{len(foreign)} of its {len(listed)} variants are not in this sweep "
+            f"({n_done} of them done), e.g. {foreign[0]}"
         )
-    added = len(ours.keys() - listed.keys())
-    if listed and added:
-        notes.append(f"{added} variants are new since the last start")
-    return notes
+    if changed:
+        i = changed[0]
+        parts.append(
+            f"{len(changed)} variants have other overrides, e.g. {i}: {listed[i]} there, "
+            f"{ours[i]} here"
+        )
+    if stray:
+        parts.append(
+            f"runs/ holds {len(stray)} runs of variants that are not in this sweep, e.g. {stray[0]}"
+        )
+    theirs = done & {*foreign, *changed, *stray}
+    what = "runs of another sweep" if theirs else "another sweep"
+    return SweepDirectoryError(d, f"holds {what} ({'; '.join(parts)})")
 
 
 def prepare_directory(
