@@ -170,7 +170,21 @@ def render_markdown(
         f"and targets) against `{ref}`; a policy wins a variant when its time is the lowest.",
         "",
     ]
-    out += _table(
+    out += _summary_table(summary, ref)
+    names = [s["policy"] for s in summary]
+    out += _losses(rows, ref, names)
+    for key in spec.vary:
+        out += _by_field(rows, ref, names, key, spec.vary[key])
+    if failed:
+        out += ["", f"## Failed variants ({len(failed)})", "", "See `failures/<variant>.json`.", ""]
+        out += [f"- `{vid}`" for vid in failed]
+    return "\n".join(out) + "\n"
+
+
+def _summary_table(summary: Sequence[Mapping[str, Any]], ref: str) -> list[str]:
+    """One row per policy: runs, mean and interval, the paired difference to ``ref``, the
+    ratio and the win rate."""
+    return _table(
         [
             "Policy",
             "n",
@@ -199,9 +213,12 @@ def render_markdown(
             for s in summary
         ],
     )
+
+
+def _losses(rows: Sequence[Mapping[str, Any]], ref: str, names: Sequence[str]) -> list[str]:
+    """The variants where ``ref`` is not (one of) the fastest, with every policy's time."""
     losses = [r for r in rows if ref in r["times"] and ref not in winners(r["times"])]
-    names = [s["policy"] for s in summary]
-    out += ["", f"## Variants where `{ref}` is not the fastest ({len(losses)})", ""]
+    out = ["", f"## Variants where `{ref}` is not the fastest ({len(losses)})", ""]
     if losses:
         out += _table(
             ["Variant", "Overrides", *names],
@@ -213,26 +230,33 @@ def render_markdown(
         )
     else:
         out.append("None.")
-    for key in spec.vary:
-        out += ["", f"## By `{key}`", ""]
-        body = []
-        for value in spec.vary[key]:
-            group = [r for r in rows if r["overrides"].get(key) == value]
-            if not group:
-                continue
-            sub = {s["policy"]: s for s in summarize(group, ref)}
-            body.append(
-                [f"`{json.dumps(value)}`", str(len(group))]
-                + [
-                    f"{_cell(sub[n]['mean'])} ({sub[n]['win_rate']:.0%})" if n in sub else ""
-                    for n in names
-                ]
-            )
-        out += _table([key, "n", *[f"{n} mean (win rate)" for n in names]], body)
-    if failed:
-        out += ["", f"## Failed variants ({len(failed)})", "", "See `failures/<variant>.json`.", ""]
-        out += [f"- `{vid}`" for vid in failed]
-    return "\n".join(out) + "\n"
+    return out
+
+
+def _by_field(
+    rows: Sequence[Mapping[str, Any]],
+    ref: str,
+    names: Sequence[str],
+    key: str,
+    values: Sequence[Any],
+) -> list[str]:
+    """The policies' mean times and win rates grouped by the value of the varied field ``key``."""
+    out = ["", f"## By `{key}`", ""]
+    body = []
+    for value in values:
+        group = [r for r in rows if r["overrides"].get(key) == value]
+        if not group:
+            continue
+        sub = {s["policy"]: s for s in summarize(group, ref)}
+        body.append(
+            [f"`{json.dumps(value)}`", str(len(group))]
+            + [
+                f"{_cell(sub[n]['mean'])} ({sub[n]['win_rate']:.0%})" if n in sub else ""
+                for n in names
+            ]
+        )
+    out += _table([key, "n", *[f"{n} mean (win rate)" for n in names]], body)
+    return out
 
 
 def render_csv(summary: Sequence[Mapping[str, Any]]) -> str:
