@@ -332,19 +332,7 @@ class CameraScene:
                 line_color=CELL_LINE_COLOR,
                 line_width=CELL_LINE_WIDTH * max(1.0, width / 640.0),
             )
-        # The EGL plugin prints GL details on its first renders.
-        with quiet_fds(1) if self._plugin is not None else contextlib.nullcontext():
-            image = pybullet.getCameraImage(
-                width,
-                height,
-                viewMatrix=self.view,
-                projectionMatrix=self.projection,
-                renderer=self._flag,
-                flags=pybullet.ER_NO_SEGMENTATION_MASK,
-                shadow=0,
-                physicsClientId=self._require(),
-                **LIGHT,
-            )
+        image = self._camera_image(flags=pybullet.ER_NO_SEGMENTATION_MASK)
         return np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4)
 
     def segmentation(self, positions: FloatArray, headings: FloatArray) -> NDArray[np.int64]:
@@ -355,18 +343,25 @@ class CameraScene:
         width, height = self.size
         if self._gl is not None:
             return self._gl.segmentation(self.view, self.projection)
+        image = self._camera_image()
+        return np.asarray(image[4], dtype=np.int64).reshape(height, width)
+
+    def _camera_image(self, **flags: int) -> Any:
+        """PyBullet's ``getCameraImage`` of the scene by its renderer (EGL or TinyRenderer)."""
+        width, height = self.size
+        # The EGL plugin prints GL details on its first renders.
         with quiet_fds(1) if self._plugin is not None else contextlib.nullcontext():
-            image = pybullet.getCameraImage(
+            return pybullet.getCameraImage(
                 width,
                 height,
                 viewMatrix=self.view,
                 projectionMatrix=self.projection,
                 renderer=self._flag,
+                **flags,
                 shadow=0,
                 physicsClientId=self._require(),
                 **LIGHT,
             )
-        return np.asarray(image[4], dtype=np.int64).reshape(height, width)
 
     def base_poses(self) -> FloatArray:
         """Where PyBullet holds the robots' bases (centres of mass), ``(N, 3)``; for checks."""

@@ -4,6 +4,7 @@ of single-integrator velocities and the approach-then-turn step of the hybrid po
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,46 +23,45 @@ def limit_norm(vectors: np.ndarray, limit: float) -> np.ndarray:
     return vectors * scale
 
 
-def approach_or_turn(
-    x: np.ndarray,
-    goal: np.ndarray,
-    approaching: np.ndarray,
-    si_to_uni: Callable[[np.ndarray, np.ndarray], np.ndarray],
-    *,
-    position_error: float,
-    position_epsilon: float,
-    rotation_error: float,
-    speed_cap: float,
-    turn_gain: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """One step of the two-phase pose law: drive to the point, then turn in place.
+@dataclass(frozen=True)
+class ApproachThenTurn:
+    """The two-phase pose law: drive to the point, then turn in place.
 
-    Robots ``approaching`` ``(N,)`` and farther than ``position_error - position_epsilon`` from
-    their goal positions drive: ``goal - x`` capped at ``speed_cap``, through ``si_to_uni``; the
-    others whose heading error exceeds ``rotation_error`` turn at ``turn_gain * error``; the rest
-    get ``[0; 0]``.
-
-    Parameters
-    ----------
-    x, goal : numpy.ndarray, shape (3, N)
-        Poses and goal poses.
-
-    Returns
-    -------
-    dxu : numpy.ndarray, shape (2, N)
-        ``[v; w]``.
-    distance : numpy.ndarray, shape (N,)
-        Distances to the goal positions.
-    drive, turn : numpy.ndarray of bool, shape (N,)
-        Which robots drive and which turn in place.
+    Robots approaching and farther than ``position_error - position_epsilon`` from their goal
+    positions drive: ``goal - x`` capped at ``speed_cap``, through ``si_to_uni``; the others
+    whose heading error exceeds ``rotation_error`` turn at ``turn_gain * error``; the rest get
+    ``[0; 0]``.
     """
-    error = goal[:2] - x[:2]
-    distance = np.linalg.norm(error, axis=0)
-    heading_error = wrap_to_pi(goal[2] - x[2])
-    drive = approaching & (distance > position_error - position_epsilon)
-    turn = ~drive & (np.abs(heading_error) > rotation_error)
-    dxu = np.zeros((2, x.shape[1]))
-    if np.any(drive):
-        dxu[:, drive] = si_to_uni(limit_norm(error[:, drive], speed_cap), x[:, drive])
-    dxu[1, turn] = turn_gain * heading_error[turn]
-    return dxu, distance, drive, turn
+
+    si_to_uni: Callable[[np.ndarray, np.ndarray], np.ndarray]
+    position_error: float
+    position_epsilon: float
+    rotation_error: float
+    speed_cap: float
+    turn_gain: float
+
+    def step(
+        self, x: np.ndarray, goal: np.ndarray, approaching: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One step for poses ``x`` and goal poses ``goal`` ``(3, N)`` with the approach flags
+        ``approaching`` ``(N,)``.
+
+        Returns
+        -------
+        dxu : numpy.ndarray, shape (2, N)
+            ``[v; w]``.
+        distance : numpy.ndarray, shape (N,)
+            Distances to the goal positions.
+        drive, turn : numpy.ndarray of bool, shape (N,)
+            Which robots drive and which turn in place.
+        """
+        error = goal[:2] - x[:2]
+        distance = np.linalg.norm(error, axis=0)
+        heading_error = wrap_to_pi(goal[2] - x[2])
+        drive = approaching & (distance > self.position_error - self.position_epsilon)
+        turn = ~drive & (np.abs(heading_error) > self.rotation_error)
+        dxu = np.zeros((2, x.shape[1]))
+        if np.any(drive):
+            dxu[:, drive] = self.si_to_uni(limit_norm(error[:, drive], self.speed_cap), x[:, drive])
+        dxu[1, turn] = self.turn_gain * heading_error[turn]
+        return dxu, distance, drive, turn

@@ -24,7 +24,7 @@ from collections.abc import Callable
 import numpy as np
 
 from robotarium_sim import validation
-from robotarium_sim.utilities.controller_laws import Controller, approach_or_turn, limit_norm
+from robotarium_sim.utilities.controller_laws import ApproachThenTurn, Controller, limit_norm
 from robotarium_sim.utilities.controllers_v2 import (
     create_pose_controller_clf,
     create_pose_controller_hybrid,
@@ -263,6 +263,7 @@ def create_hybrid_unicycle_pose_controller(
     eps = validation.real("position_epsilon", position_epsilon, nonnegative=True)
     tol_r = validation.real("rotation_error", rotation_error, nonnegative=True)
     si_to_uni = create_si_to_uni_dynamics(gain_v, turn_scale)
+    law = ApproachThenTurn(si_to_uni, tol_p, eps, tol_r, speed_cap, gain_w)
 
     def pose_uni_hybrid_controller(
         states: np.ndarray,
@@ -274,17 +275,7 @@ def create_hybrid_unicycle_pose_controller(
             approach_state = input_approach_state
         x = validation.real_matrix("states", states, 3, finite=False)
         goal = validation.real_matrix("poses", poses, 3, x.shape[1], finite=False)
-        dxu, distance, drive, _ = approach_or_turn(
-            x,
-            goal,
-            _approaching(approach_state, x.shape[1]),
-            si_to_uni,
-            position_error=tol_p,
-            position_epsilon=eps,
-            rotation_error=tol_r,
-            speed_cap=speed_cap,
-            turn_gain=gain_w,
-        )
+        dxu, distance, drive, _ = law.step(x, goal, _approaching(approach_state, x.shape[1]))
         if approach_state is not None:
             # Robots not driving re-arm the approach only once pushed beyond the tolerance.
             approach_state[~drive] = distance[~drive] > tol_p

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from robotarium_sim import validation
-from robotarium_sim.utilities.controller_laws import Controller, approach_or_turn, limit_norm
+from robotarium_sim.utilities.controller_laws import ApproachThenTurn, Controller, limit_norm
 from robotarium_sim.utilities.transformations import (
     heading_error_mapping,
     project_ahead,
@@ -173,6 +173,7 @@ def create_pose_controller_hybrid(
     gain_w = validation.real("angular_velocity_gain", angular_velocity_gain)
     # V2.0.0's create_si_to_uni_dynamics: the heading error is measured without the gain.
     si_to_uni = heading_error_mapping(gain_v, turn_scale, gain_in_angle=False)
+    law = ApproachThenTurn(si_to_uni, tol_p, eps, tol_r, speed_cap, gain_w)
     remembered = {"approach_state": np.ones(0)}
 
     def controller_hybrid(
@@ -191,17 +192,7 @@ def create_pose_controller_hybrid(
                 raise ValueError(
                     f"in_approach_state must hold one flag per robot ({n}); got {len(flags)}"
                 )
-        dxu, distance, _, turn = approach_or_turn(
-            x,
-            goal,
-            np.asarray(flags, dtype=float) != 0,
-            si_to_uni,
-            position_error=tol_p,
-            position_epsilon=eps,
-            rotation_error=tol_r,
-            speed_cap=speed_cap,
-            turn_gain=gain_w,
-        )
+        dxu, distance, _, turn = law.step(x, goal, np.asarray(flags, dtype=float) != 0)
         for i in np.flatnonzero(turn):
             flags[i] = 1 if distance[i] > tol_p else 0
 
