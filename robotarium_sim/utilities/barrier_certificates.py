@@ -453,7 +453,6 @@ def create_body_safe_unicycle_certificate(
     relaxation_weight : float
         Exact-penalty weight of the slacks when violated rows are relaxed.
     """
-    # Long for its docstring (sixteen keywords, each documented); the body is one constructor.
     return BodySafeUnicycleCertificate(
         barrier_gain=barrier_gain,
         recovery_speed=recovery_speed,
