@@ -252,7 +252,6 @@ def create_hybrid_unicycle_pose_controller(
         ``(N,)`` passed as ``approach_state`` carries the phase between calls: it is cleared when a
         robot starts turning and set again when the robot is farther than ``position_error``.
     """
-    # Long for its docstring (seven gains of the reference's signature); the law is shared.
     gain_v = validation.real("linear_velocity_gain", linear_velocity_gain, positive=True)
     gain_w = validation.real("angular_velocity_gain", angular_velocity_gain, nonnegative=True)
     speed_cap = validation.real(

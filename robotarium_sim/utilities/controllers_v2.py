@@ -161,7 +161,6 @@ def create_pose_controller_hybrid(
         ``(2, N)``; with ``in_approach_state`` (``N`` flags, array or list, updated in place)
         it returns ``(dxu, in_approach_state)``.
     """
-    # Long for its docstring (the V2.0.0 phase memory and its opt-in); the law is shared.
     gain_v = validation.real("linear_velocity_gain", linear_velocity_gain, positive=True)
     turn_scale = validation.real("angular_velocity_limit", angular_velocity_limit, nonnegative=True)
     speed_cap = validation.real(
