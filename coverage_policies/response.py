@@ -365,6 +365,8 @@ def _certificate(
         barrier = create_body_safe_unicycle_certificate(
             barrier_gain=barrier_gain,
             boundary_points=tuple(bounds),
+            # Offline: the optimum every step, not a real-time iteration budget.
+            max_iterations=None,
             **dict(body_safe_options or {}),
         )
         # Where no wall row can bind whatever the command: the covering centre (ahead of the

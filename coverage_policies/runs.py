@@ -374,7 +374,10 @@ def _testbed_barrier(
 
     if barrier_kind == "body_safe":
         return create_body_safe_unicycle_certificate(
-            barrier_gain=barrier_gain, boundary_points=bounds, **dict(body_safe_options or {})
+            barrier_gain=barrier_gain,
+            boundary_points=bounds,
+            max_iterations=None,  # offline: the optimum every step, not a real-time budget
+            **dict(body_safe_options or {}),
         )
     return create_single_integrator_barrier_certificate_with_boundary(
         barrier_gain=barrier_gain,

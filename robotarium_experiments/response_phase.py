@@ -10,8 +10,8 @@ import numpy as np
 
 from coverage_policies.array_types import FloatArray
 from coverage_policies.response import run_response, summarize
-from robotarium_experiments.plan import (
-    Plan,
+from robotarium_experiments.plan import Plan
+from robotarium_experiments.response_plan import (
     ResponseEvents,
     response_backend_options,
     response_barrier,

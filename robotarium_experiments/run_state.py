@@ -14,8 +14,8 @@ from coverage_policies.array_types import FloatArray
 from coverage_policies.response import DEFAULT_GIVE_UP, ResponseResult
 from robotarium_experiments.coverage_phase import TargetDraw
 from robotarium_experiments.outputs import atomic_write_json, atomic_write_npz, write_tables
-from robotarium_experiments.plan import (
-    Plan,
+from robotarium_experiments.plan import Plan
+from robotarium_experiments.response_plan import (
     ResponseEvents,
     response_backend_options,
     response_barrier,

@@ -29,11 +29,14 @@ from typing import Any
 
 from robotarium_experiments.coverage_phase import SET_SIZE, draw_targets, run_policy, score
 from robotarium_experiments.outputs import atomic_write_json, atomic_write_text
-from robotarium_experiments.plan import Plan, draw_response_events
+from robotarium_experiments.plan import Plan
 from robotarium_experiments.progress import Progress
 from robotarium_experiments.provenance import PhaseTimer, now_iso, provenance
 from robotarium_experiments.rendering import render_figures, render_videos
 from robotarium_experiments.response_phase import respond, response_line
+from robotarium_experiments.response_plan import (
+    draw_response_events,
+)
 from robotarium_experiments.results import PolicyOutcome
 from robotarium_experiments.run_state import (
     RunState,

@@ -9,8 +9,9 @@ import pytest
 import qpsolvers
 import scipy.sparse as sp
 
-from robotarium_sim.barriers.body_safe import hold_until_feasible, rim_matrix
+from robotarium_sim.barriers.body_safe import rim_matrix
 from robotarium_sim.barriers.body_safe_certificate import HeldRobotsWarning
+from robotarium_sim.barriers.body_safe_fallbacks import hold_until_feasible
 from robotarium_sim.barriers.solver import constraint_residual, solve_barrier_qp
 from robotarium_sim.constants import BASE_LENGTH
 from robotarium_sim.utilities.barrier_certificates import create_body_safe_unicycle_certificate

@@ -15,16 +15,16 @@ from coverage_policies.partitions import owners_of_points, score_coefficients
 from coverage_policies.response import poisson_arrivals, run_response
 from coverage_policies.targets import sample_targets
 from robotarium_experiments import runner
-from robotarium_experiments.plan import (
+from robotarium_experiments.plan import build_plan
+from robotarium_experiments.progress import Progress
+from robotarium_experiments.rendering import response_video_window
+from robotarium_experiments.response_plan import (
     ResponseBarrier,
-    build_plan,
     draw_response_events,
     response_barrier,
     response_region,
     response_safety_radius,
 )
-from robotarium_experiments.progress import Progress
-from robotarium_experiments.rendering import response_video_window
 from robotarium_experiments.results import check_results
 from robotarium_experiments.runner import execute
 from robotarium_experiments.scenario import (
@@ -128,8 +128,11 @@ def test_plan_checks_of_the_response_section() -> None:
     assert fast.startswith("robots.top_speed: robots [1, 6, 9] would drive at up to 0.228 m/s")
     (margin,) = problems_of({"response": {"wall_margin": 1.0}})
     assert margin.startswith("response.wall_margin: 1 m from the walls")
-    (radius,) = problems_of({"barrier": {"safety_radius": 0.05}, "response": {}})
+    rps = {"certificate": "unicycle_with_boundary"}
+    (radius,) = problems_of({"barrier": {"safety_radius": 0.05}, "response": rps})
     assert radius.startswith("barrier.safety_radius: must be > barrier.projection_distance")
+    # The body-safe certificate (the default) has no radius of its own: nothing to refuse.
+    build_plan(validate_data({"barrier": {"safety_radius": 0.05}, "response": {}}))
     # The coverage phase may be ideal outside the arena, the response runs may not.
     big = {"xmin": -2.0, "xmax": 2.0, "ymin": -1.0, "ymax": 1.0}
     base = {"domain": big, "backend": {"kind": "ideal"}}

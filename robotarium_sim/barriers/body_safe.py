@@ -104,13 +104,16 @@ Row keys
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 import qpsolvers
 import scipy.sparse as sp
 
-from robotarium_sim.barriers.qp import BOX_MARGIN, candidate_pairs, inequality_matrix
+from robotarium_sim.barriers.qp import BOX_MARGIN, candidate_pairs
+from robotarium_sim.barriers.qp_rows import RowBlock, pair_keys, stack_rows, wall_keys
 
 __all__ = [
     "BODY_RADIUS",
@@ -118,7 +121,6 @@ __all__ = [
     "build_body_safe_qp",
     "class_k",
     "covering_disc",
-    "hold_until_feasible",
     "rim_matrix",
 ]
 
@@ -280,25 +282,74 @@ def build_body_safe_qp(
     -------
     BodySafeQP
     """
+    # Long for its 14 documented keywords; the rows are built by the functions below.
     n = poses.shape[1]
     M = rim_matrix(base_length)
     nominal = scale_to_limits(dxu_nominal, base_length, rim_limit, angular_limit)
     u_nominal = np.linalg.solve(M, nominal).reshape(2 * n, order="F")
-    z_test = rim_limit * (1.0 + BOX_MARGIN)
+    points, B = covering_velocity_maps(poses, offset, base_length)
+    reach = rim_limit * (1.0 + BOX_MARGIN) if prune else None
+    if prune and cutoff is None:
+        cutoff = pair_cutoff(gain, radius, offset, base_length, rim_limit)
+    class_k_of = partial(class_k, gain=gain, recovery_speed=recovery_speed, dead_zone=dead_zone)
+    pair_block, pairs, h_pair = _pair_rows(points, B, radius, class_k_of, reach, cutoff)
+    blocks = [pair_block]
+    wall_robots, h_wall = np.empty(0, dtype=np.intp), np.empty(0)
+    if boundary is not None and n:
+        wall_block, wall_robots, h_wall = _wall_rows(
+            points, B, boundary, wall_margin, class_k_of, reach
+        )
+        blocks.append(wall_block)
+    if base_length * angular_limit < 2.0 * rim_limit and n:
+        # The box alone allows |z_r - z_l| up to 2 Z.
+        blocks.append(_turn_rows(n, base_length * angular_limit - turn_row_slack))
+    n_var = 2 * n
+    G, h_vec = stack_rows(blocks, n_var)
+    P = sp.identity(n_var, format="csc", dtype=np.float64) * 2.0
+    # A hair inside the limit, so rounding in the testbed's own conversion cannot exceed it.
+    bound = np.full(n_var, rim_limit * (1.0 - 1e-9))
+    problem = qpsolvers.Problem(P, -2.0 * u_nominal, G, h_vec, lb=-bound, ub=bound)
+    keys = [block.keys for block in blocks if block.keys is not None]
+    return BodySafeQP(
+        problem=problem,
+        keys=np.concatenate(keys),
+        pairs=pairs,
+        pair_h=h_pair,
+        wall_robots=wall_robots,
+        wall_h=h_wall,
+        u_nominal=u_nominal,
+    )
 
+
+def covering_velocity_maps(
+    poses: np.ndarray, offset: float, base_length: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The covering centres ``q`` ``(2, N)`` and ``B`` ``(N, 2, 2)`` with ``q_k' = B[k] z_k``:
+    ``B = R(theta) diag(1, s) M`` for rim speeds ``z_k`` (module docstring)."""
     c, s = np.cos(poses[2]), np.sin(poses[2])
     points = poses[:2] + offset * np.vstack((c, s))
-    # B[k] = R(theta_k) diag(1, s) M, shape (N, 2, 2): covering-centre velocity per rim speed.
     half, lateral = 0.5, offset / base_length
-    B = np.empty((n, 2, 2))
+    B = np.empty((poses.shape[1], 2, 2))
     B[:, 0, 0] = half * c + lateral * s
     B[:, 0, 1] = half * c - lateral * s
     B[:, 1, 0] = half * s - lateral * c
     B[:, 1, 1] = half * s + lateral * c
+    return points, B
 
-    if prune:
-        if cutoff is None:
-            cutoff = pair_cutoff(gain, radius, offset, base_length, rim_limit)
+
+def _pair_rows(
+    points: np.ndarray,
+    B: np.ndarray,
+    radius: float,
+    class_k_of: Callable[[np.ndarray], np.ndarray],
+    reach: float | None,
+    cutoff: float | None,
+) -> tuple[RowBlock, np.ndarray, np.ndarray]:
+    """Pair rows ``-a_i u_i + a_j u_j <= alpha(h)`` (``h' >= -alpha(h)``), the pairs ``(P, 2)``
+    and their ``h``; pruned (KD-tree within ``cutoff``, then rows that cannot bind over the box
+    inflated to ``reach``) unless ``reach`` is None."""
+    n = points.shape[1]
+    if reach is not None and cutoff is not None:
         pairs = candidate_pairs(points, cutoff)
     else:
         pairs = np.column_stack(np.triu_indices(n, 1)).astype(np.intp)
@@ -310,153 +361,71 @@ def build_body_safe_qp(
     h_pair = distance - radius
     a_i = np.einsum("ka,kab->kb", unit, B[i])
     a_j = np.einsum("ka,kab->kb", unit, B[j])
-    rhs_pair = class_k(h_pair, gain, recovery_speed, dead_zone)
-    if prune:
-        reach = z_test * (np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1))
-        keep = rhs_pair < reach
+    rhs = class_k_of(h_pair)
+    if reach is not None:
+        keep = rhs < reach * (np.abs(a_i).sum(axis=1) + np.abs(a_j).sum(axis=1))
         pairs, i, j = pairs[keep], i[keep], j[keep]
-        a_i, a_j, h_pair, rhs_pair = a_i[keep], a_j[keep], h_pair[keep], rhs_pair[keep]
-    k = i.size
-    # h' = a_i u_i - a_j u_j >= -alpha(h)  <=>  -a_i u_i + a_j u_j <= alpha(h).
-    rows = [np.repeat(np.arange(k), 4)]
-    cols = [np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel()]
-    vals = [np.column_stack((-a_i, a_j)).ravel()]
-    rhs = [rhs_pair]
-    keys = [i.astype(np.int64) * n + j.astype(np.int64)]
-    count = k
-
-    wall_robots = np.empty(0, dtype=np.intp)
-    h_wall = np.empty(0)
-    if boundary is not None and n:
-        xmin, xmax, ymin, ymax = boundary
-        # Walls +y, -y, +x, -x: the row is (sign * B[:, axis]) u <= alpha(h).
-        coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
-        h_wall = np.concatenate(
-            (
-                ymax - wall_margin - points[1],
-                points[1] - ymin - wall_margin,
-                xmax - wall_margin - points[0],
-                points[0] - xmin - wall_margin,
-            )
-        )
-        wall_robots = np.tile(np.arange(n), 4)
-        wall_index = np.repeat(np.arange(4), n)
-        rhs_wall = class_k(h_wall, gain, recovery_speed, dead_zone)
-        if prune:
-            keep_wall = rhs_wall < z_test * np.abs(coefficients).sum(axis=1)
-            coefficients, wall_robots, wall_index = (
-                coefficients[keep_wall],
-                wall_robots[keep_wall],
-                wall_index[keep_wall],
-            )
-            h_wall, rhs_wall = h_wall[keep_wall], rhs_wall[keep_wall]
-        rows.append(np.repeat(count + np.arange(rhs_wall.size), 2))
-        cols.append(np.column_stack((2 * wall_robots, 2 * wall_robots + 1)).ravel())
-        vals.append(coefficients.ravel())
-        rhs.append(rhs_wall)
-        keys.append(np.int64(n) * n + 4 * wall_robots.astype(np.int64) + wall_index)
-        count += rhs_wall.size
-
-    turn_limit = base_length * angular_limit
-    if turn_limit < 2.0 * rim_limit and n:
-        # +-(z_r - z_l) <= L omega_max; the box alone allows 2 Z.
-        robots = np.arange(n)
-        rows.append(np.repeat(count + np.arange(2 * n), 2))
-        cols.append(np.tile(np.column_stack((2 * robots, 2 * robots + 1)), (2, 1)).ravel())
-        vals.append(np.concatenate((np.tile([-1.0, 1.0], n), np.tile([1.0, -1.0], n))))
-        rhs.append(np.full(2 * n, turn_limit - turn_row_slack))
-        keys.append(
-            np.int64(n) * n + 4 * n + np.concatenate((2 * robots, 2 * robots + 1)).astype(np.int64)
-        )
-
-    n_var = 2 * n
-    h = np.concatenate(rhs)
-    if h.size:
-        G = inequality_matrix(
-            np.concatenate(rows), np.concatenate(cols), np.concatenate(vals), (h.size, n_var)
-        )
-        h_vec: np.ndarray | None = h
-    else:
-        G, h_vec = None, None
-    P = sp.identity(n_var, format="csc", dtype=np.float64) * 2.0
-    # A hair inside the limit, so rounding in the testbed's own conversion cannot exceed it.
-    bound = np.full(n_var, rim_limit * (1.0 - 1e-9))
-    problem = qpsolvers.Problem(P, -2.0 * u_nominal, G, h_vec, lb=-bound, ub=bound)
-    return BodySafeQP(
-        problem=problem,
-        keys=np.concatenate(keys) if keys else np.empty(0, dtype=np.int64),
-        pairs=pairs,
-        pair_h=h_pair,
-        wall_robots=wall_robots,
-        wall_h=h_wall,
-        u_nominal=u_nominal,
+        a_i, a_j, h_pair, rhs = a_i[keep], a_j[keep], h_pair[keep], rhs[keep]
+    block = RowBlock(
+        rows=np.repeat(np.arange(i.size), 4),
+        cols=np.column_stack((2 * i, 2 * i + 1, 2 * j, 2 * j + 1)).ravel(),
+        vals=np.column_stack((-a_i, a_j)).ravel(),
+        rhs=rhs,
+        keys=pair_keys(i, j, n),
     )
+    return block, pairs, h_pair
 
 
-def hold_until_feasible(
-    problem: qpsolvers.Problem, u: np.ndarray, tolerance: float
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """A feasible answer made of an unfinished iterate ``u`` ``(2N,)``: hold robots in place.
-
-    Every robot with a variable in a row that ``u`` violates by more than ``tolerance`` is
-    held (its rim speeds set to 0), again until no row is violated. When every row's right
-    side is at least ``-tolerance`` (no pair or wall deeper than the dead zone: the strict QP
-    of a safe crowd) this ends with a feasible answer, at worst ``u = 0``: a row whose robots
-    are all held asks ``0 <= h``. The box holds for ``u`` clipped to it and for 0.
-
-    Returns
-    -------
-    (u, held) or None
-        The answer ``(2N,)`` and the held robots (bool ``(N,)``); ``None`` when some row
-        has ``h < -tolerance`` (holding cannot satisfy it).
-    """
-    G, h = problem.G, problem.h
-    n = u.size // 2
-    held = np.zeros(n, dtype=bool)
-    answer = np.clip(u, problem.lb, problem.ub)
-    if G is None or h is None:
-        return answer, held
-    if np.any(h < -tolerance):
-        return None
-    rows = sp.csr_matrix(G)
-    while True:
-        broken = np.flatnonzero(rows @ answer - h > tolerance)
-        if broken.size == 0:
-            return answer, held
-        robots = np.unique(rows[broken].indices // 2)
-        held[robots] = True
-        answer.reshape((n, 2))[robots] = 0.0
-
-
-def relaxed_problem(built: BodySafeQP, rows: np.ndarray, penalty: float) -> qpsolvers.Problem:
-    """``built``'s QP with a slack on each of ``rows`` (the violated pair and wall rows).
-
-    Row ``k`` of ``rows`` becomes ``G_k u - sigma_k <= h_k`` with ``0 <= sigma_k <= 1`` m/s and
-    ``penalty sigma_k + sigma_k^2`` in the objective (variables ``[u; sigma]``).
-
-    * Always feasible: ``u = 0`` with ``sigma_k = max(0, -h_k)`` satisfies every row (the others
-      have ``h >= 0`` or are the turn rows), so safe pairs and walls stay certified and the
-      violated ones separate as fast as the jam allows.
-    * Exact: the linear term is an exact penalty. At the answer ``sigma_k > 0`` only where the
-      row's multiplier exceeds ``penalty``; when the strict QP is feasible with multipliers
-      below it (they are of the order of the change of the command over the row's coefficient
-      norm, about 1 here, against a penalty of 100), every slack is 0 and the answer is the
-      strict QP's. So this QP is solved instead of first proving the strict one infeasible.
-    """
-    problem = built.problem
-    if problem.G is None or problem.h is None:
-        raise ValueError("built has no rows to relax")
-    m = problem.G.shape[0]
-    extra = rows.size
-    slack = sp.csc_matrix(
-        (-np.ones(extra), (rows, np.arange(extra))), shape=(m, extra), dtype=np.float64
+def _wall_rows(
+    points: np.ndarray,
+    B: np.ndarray,
+    boundary: np.ndarray,
+    wall_margin: float,
+    class_k_of: Callable[[np.ndarray], np.ndarray],
+    reach: float | None,
+) -> tuple[RowBlock, np.ndarray, np.ndarray]:
+    """Wall rows ``(sign B[:, axis]) u <= alpha(h)`` for walls +y, -y, +x, -x, the robot of
+    each row and its ``h``; rows that cannot bind over the box dropped unless ``reach`` is None."""
+    n = points.shape[1]
+    xmin, xmax, ymin, ymax = boundary
+    coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
+    h_wall = np.concatenate(
+        (
+            ymax - wall_margin - points[1],
+            points[1] - ymin - wall_margin,
+            xmax - wall_margin - points[0],
+            points[0] - xmin - wall_margin,
+        )
     )
-    G = sp.hstack((problem.G, slack), format="csc")
-    P = sp.diags(np.concatenate((problem.P.diagonal(), np.full(extra, 2.0))), format="csc")
-    q = np.concatenate((problem.q, np.full(extra, penalty)))
-    lb = np.concatenate((problem.lb, np.zeros(extra)))
-    ub = np.concatenate((problem.ub, np.ones(extra)))
-    return qpsolvers.Problem(P, q, G, problem.h, lb=lb, ub=ub)
+    robots = np.tile(np.arange(n), 4)
+    wall = np.repeat(np.arange(4), n)
+    rhs = class_k_of(h_wall)
+    if reach is not None:
+        keep = rhs < reach * np.abs(coefficients).sum(axis=1)
+        coefficients, robots, wall = coefficients[keep], robots[keep], wall[keep]
+        h_wall, rhs = h_wall[keep], rhs[keep]
+    block = RowBlock(
+        rows=np.repeat(np.arange(rhs.size), 2),
+        cols=np.column_stack((2 * robots, 2 * robots + 1)).ravel(),
+        vals=coefficients.ravel(),
+        rhs=rhs,
+        keys=wall_keys(robots, wall, n),
+    )
+    return block, robots, h_wall
+
+
+def _turn_rows(n: int, limit: float) -> RowBlock:
+    """Turn-rate rows ``+-(z_r - z_l) <= limit`` of every robot (``+`` rows first)."""
+    robots = np.arange(n)
+    return RowBlock(
+        rows=np.repeat(np.arange(2 * n), 2),
+        cols=np.tile(np.column_stack((2 * robots, 2 * robots + 1)), (2, 1)).ravel(),
+        vals=np.concatenate((np.tile([-1.0, 1.0], n), np.tile([1.0, -1.0], n))),
+        rhs=np.full(2 * n, limit),
+        keys=np.int64(n) * n
+        + 4 * n
+        + np.concatenate((2 * robots, 2 * robots + 1)).astype(np.int64),
+    )
 
 
 def recovery_time_bound(

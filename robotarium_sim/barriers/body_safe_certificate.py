@@ -9,7 +9,7 @@ When the QP is infeasible
     the recovery rows of the violated pairs and walls can conflict (a robot wedged between
     several that are too close). With ``relax_infeasible`` (default) the certificate then
     solves the QP with a slack on each violated row only, under an exact penalty
-    (:func:`~robotarium_sim.barriers.body_safe.relaxed_problem`): every safe pair and wall
+    (:func:`~robotarium_sim.barriers.body_safe_fallbacks.relaxed_problem`): every safe pair and wall
     stays certified and the violated ones separate as fast as the jam allows; where the
     strict QP is feasible its answer comes out (every slack 0). That QP is solved at once when
     some row is violated by more than ``safety_margin`` (covering discs overlapping: an unsafe
@@ -30,7 +30,7 @@ When the solver stops unfinished: holding robots
     (:data:`BODY_SAFE_MAX_ITERATIONS` by default; ``None``: the solver's own caps, 2,000 warm
     then 4,000 cold), and when no iterate passed within them the answer is made of the
     solver's last iterate
-    (:func:`~robotarium_sim.barriers.body_safe.hold_until_feasible`): every robot of a row
+    (:func:`~robotarium_sim.barriers.body_safe_fallbacks.hold_until_feasible`): every robot of a row
     it violates is held (rim speeds 0), again until no row is violated.
     As ``u = 0`` satisfies every row of that QP, this ends with an answer that satisfies
     every row to the tolerance, certified like any other; only optimality is given up. Such
@@ -52,11 +52,10 @@ from robotarium_sim.barriers.body_safe import (
     BodySafeQP,
     build_body_safe_qp,
     covering_disc,
-    hold_until_feasible,
     pair_cutoff,
-    relaxed_problem,
     rim_matrix,
 )
+from robotarium_sim.barriers.body_safe_fallbacks import hold_until_feasible, relaxed_problem
 from robotarium_sim.barriers.certificate import BarrierCertificate, checked_boundary, checked_gain
 from robotarium_sim.barriers.liveness import DeadlockBreaker
 from robotarium_sim.barriers.solution import QPResult, WarmStart

@@ -31,13 +31,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 import osqp
 import qpsolvers
 
+from robotarium_sim.barriers.fast_records import AttemptOutcome, Candidate, FastAttempt, Limits
 from robotarium_sim.barriers.problem import BarrierProblem, constraint_residual, polish
 from robotarium_sim.barriers.solution import QPResult, WarmStart
 
@@ -82,30 +83,6 @@ RHO_UPDATE_FACTOR = 2.0
 RHO_RANGE = (1e-3, 1e3)
 
 
-@dataclass(frozen=True)
-class FastAttempt:
-    """One OSQP run of the fast preset.
-
-    Attributes
-    ----------
-    max_iter : int
-        Iteration cap of the run (a multiple of :data:`CHUNK`).
-    warm : bool
-        Start from the warm start and its ``rho``; else cold at :data:`RHO_START`.
-    biased_rho : bool
-        Adapt ``rho`` between chunks with :data:`RHO_BIAS`; else OSQP's own adaptive rho
-        (interval one chunk), a differently behaved fallback.
-    working_set : bool
-        Solve first with the rows that can plausibly be active (:data:`WORKING_SET_SLACK`),
-        adding rows the answer violates; else with every row.
-    """
-
-    max_iter: int
-    warm: bool
-    biased_rho: bool
-    working_set: bool
-
-
 #: The fast preset's attempts: warm with the biased rho; then, only when that found no
 #: answer, cold with OSQP's balancing adaptive rho.
 FAST_ATTEMPTS: tuple[FastAttempt, ...] = (
@@ -128,75 +105,6 @@ WORKING_SET_ROUNDS = 4
 
 #: A working set with more than this fraction of the rows is not worth it: every row is used.
 WORKING_SET_MAX_FRACTION = 0.75
-
-
-@dataclass(frozen=True)
-class Candidate:
-    """An iterate that satisfies the constraints to the tolerance, with what judges it.
-
-    Attributes
-    ----------
-    x : numpy.ndarray, shape (n,)
-    y : numpy.ndarray, shape (m + n,)
-        Its multipliers (rows, then bounds).
-    residual, gap : float
-        Its largest constraint violation and its duality gap.
-    polished : bool
-        The exact minimiser on an active set (:func:`~.problem.polish`).
-    rho : float
-        OSQP's ``rho`` when it was found.
-    """
-
-    x: np.ndarray
-    y: np.ndarray
-    residual: float
-    gap: float
-    polished: bool
-    rho: float
-
-
-@dataclass(frozen=True)
-class AttemptOutcome:
-    """What one attempt (or one round of a working set) found.
-
-    Attributes
-    ----------
-    accepted : Candidate or None
-        The answer that passed the residual and gap tests, if any.
-    best : Candidate or None
-        The lowest-gap iterate that passed the residual test (``accepted`` when there is one).
-    status : str
-        OSQP's status at the end.
-    iterations : int
-        OSQP iterations used.
-    last : WarmStart or None
-        The last finite iterate (clipped to the bounds) with its multipliers and ``rho``.
-    """
-
-    accepted: Candidate | None
-    best: Candidate | None
-    status: str
-    iterations: int
-    last: WarmStart | None = None
-
-
-@dataclass(frozen=True)
-class Limits:
-    """What every attempt of one solve is judged by and run with.
-
-    Attributes
-    ----------
-    tolerance : float
-        Largest accepted residual.
-    gap_tolerance : float
-        Largest accepted duality gap.
-    overrides : Mapping[str, float | int | bool]
-        OSQP settings that replace :data:`FAST_OSQP_SETTINGS`' in every chunk.
-    """
-
-    tolerance: float
-    gap_tolerance: float
-    overrides: Mapping[str, float | int | bool]
 
 
 def _lower_gap(best: Candidate | None, found: Candidate | None) -> Candidate | None:
@@ -454,6 +362,7 @@ def solve_fast(
     QPResult
         Without an answer, ``stopped_at`` holds the last iterate of the last attempt run.
     """
+    # Long for its docstring; the body is the attempt loop and the two ways to report.
     limits = Limits(tolerance=tolerance, gap_tolerance=gap_tolerance, overrides=overrides)
     warm = None
     if warm_start is not None and warm_start.x.size == barrier.n:

@@ -466,6 +466,7 @@ def create_body_safe_unicycle_certificate(
         (``benchmarks/crowd.py --max-iterations`` measures the trade: more holds, shorter
         calls).
     """
+    # Long for its 17 documented keywords, passed on as they are.
     if max_iterations is not None:
         max_iterations = validation.count("max_iterations", max_iterations, positive=True)
     return BodySafeUnicycleCertificate(
