@@ -125,6 +125,13 @@ def response_rows(results: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+#: How the response table names the certificate the responders drove through.
+_CERTIFICATE_WORDS = {
+    "body_safe": "body-safe unicycle certificate",
+    "unicycle_with_boundary": "rps 1.x unicycle barrier certificate with boundary",
+}
+
+
 def _response_markdown(results: Mapping[str, Any]) -> list[str]:
     rows = response_rows(results)
     settings = results.get("response")
@@ -136,7 +143,8 @@ def _response_markdown(results: Mapping[str, Any]) -> list[str]:
         f"From each final formation, events drawn from the density (at least "
         f"{settings['wall_margin']:g} m from the walls; the same events for every controller) "
         f"are served on the `{settings['backend']}` testbed by the `{settings['rule']}` rule: "
-        "the responder turns, drives at its v_i through the unicycle barrier certificate, "
+        "the responder turns, drives at its v_i through the "
+        f"{_CERTIFICATE_WORDS.get(settings['barrier']['kind'], settings['barrier']['kind'])}, "
         f"dwells {settings['dwell']:g} s and returns. *Predicted* is ||q - p|| / v from the "
         "responder's position at dispatch (in single-event mode its station: the paper's "
         f"metric); *measured* is until its centre is within {settings['capture_radius']:g} m; "

@@ -396,6 +396,7 @@ def test_tables_and_csv_show_the_response_numbers(tiny_run) -> None:
     data = json.loads((d / "results.json").read_text())
     md = (d / "tables.md").read_text()
     assert "## Response (measured on the testbed)" in md
+    assert "drives at its v_i through the body-safe unicycle certificate, dwells 0.3 s" in md
     assert md.index("## Table II analogue") < md.index("## Response") < md.index("## Fastest")
     for name, title in (("lloyd", "Lloyd"), ("temporal", "Temporal"), ("power", "Power")):
         e = data["policies"][name]["response"]["single"]
