@@ -113,7 +113,7 @@ import qpsolvers
 import scipy.sparse as sp
 
 from robotarium_sim.barriers.qp import BOX_MARGIN, candidate_pairs
-from robotarium_sim.barriers.qp_rows import RowBlock, pair_keys, stack_rows, wall_keys
+from robotarium_sim.barriers.qp_rows import RowBlock, pair_keys, stack_rows, wall_gaps, wall_keys
 
 __all__ = [
     "BODY_RADIUS",
@@ -387,16 +387,7 @@ def _wall_rows(
     """Wall rows ``(sign B[:, axis]) u <= alpha(h)`` for walls +y, -y, +x, -x, the robot of
     each row and its ``h``; rows that cannot bind over the box dropped unless ``reach`` is None."""
     n = points.shape[1]
-    xmin, xmax, ymin, ymax = boundary
-    coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
-    h_wall = np.concatenate(
-        (
-            ymax - wall_margin - points[1],
-            points[1] - ymin - wall_margin,
-            xmax - wall_margin - points[0],
-            points[0] - xmin - wall_margin,
-        )
-    )
+    coefficients, h_wall = wall_gaps(points, B, boundary, wall_margin)
     robots = np.tile(np.arange(n), 4)
     wall = np.repeat(np.arange(4), n)
     rhs = class_k_of(h_wall)

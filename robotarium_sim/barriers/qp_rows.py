@@ -60,6 +60,26 @@ def stack_rows(
     return inequality_matrix(rows, cols, vals, (h.size, n_var)), h
 
 
+def wall_gaps(
+    points: np.ndarray, B: np.ndarray, boundary: np.ndarray, margin: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every robot's four walls, +y, -y, +x, -x (wall-major, ``4N`` rows): the coefficient
+    rows ``(4N, 2)`` with which the robot's inputs move ``points`` ``(2, N)`` towards each
+    wall (``B`` ``(N, 2, 2)``: the points' velocity per input), and the points' distances to
+    the walls moved ``margin`` inwards ``(4N,)``."""
+    xmin, xmax, ymin, ymax = boundary
+    coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
+    gaps = np.concatenate(
+        (
+            ymax - margin - points[1],
+            points[1] - ymin - margin,
+            xmax - margin - points[0],
+            points[0] - xmin - margin,
+        )
+    )
+    return coefficients, gaps
+
+
 def point_pairs(
     points: np.ndarray, fixed: np.ndarray, cutoff: float | None
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -47,7 +47,7 @@ from robotarium_sim.barriers.qp import (
     candidate_pairs,
     pair_cutoff_distance,
 )
-from robotarium_sim.barriers.qp_rows import RowBlock, point_pairs, stack_rows
+from robotarium_sim.barriers.qp_rows import RowBlock, point_pairs, stack_rows, wall_gaps
 
 
 def wheel_matrix(wheel_radius: float, base_length: float) -> np.ndarray:
@@ -252,18 +252,8 @@ def _wall_rows(
     disturbance margin); only those that can bind with wheel speeds within ``w_test`` (all
     when None)."""
     n = points.shape[1]
-    xmin, xmax, ymin, ymax = boundary
-    half = 0.5 * safety_radius
-    # Walls +y, -y, +x, -x: coefficient rows (4N, 2) on (l_k, r_k) and distances.
-    coefficients = np.concatenate((B[:, 1], -B[:, 1], B[:, 0], -B[:, 0]))
-    margin = np.concatenate(
-        (
-            ymax - half - points[1],
-            points[1] - ymin - half,
-            xmax - half - points[0],
-            points[0] - xmin - half,
-        )
-    )
+    # Coefficient rows (4N, 2) on (l_k, r_k) and distances.
+    coefficients, margin = wall_gaps(points, B, boundary, 0.5 * safety_radius)
     robot = np.tile(np.arange(n), 4)
     wall_rhs = WALL_GAIN_FRACTION * barrier_gain * margin**3
     if w_test is not None:
