@@ -27,7 +27,7 @@ several times longer).
 
     python benchmarks/crowd.py                      # N = 50, 100, 200 on PyBullet
     python benchmarks/crowd.py --sizes 100 --periods 2 --backend kinematic
-    python benchmarks/crowd.py --sizes 200 --pipelines body_safe --max-iterations 500 1000
+    python benchmarks/crowd.py --sizes 200 --pipelines body_safe --max-iterations 400 1000 none
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robotarium_sim.barriers.body_safe_certificate import BODY_SAFE_MAX_ITERATIONS
 from robotarium_sim.constants import ARENA, ROBOT_DIAMETER, TIME_STEP
 from robotarium_sim.drive import scale_to_wheel_limit
 from robotarium_sim.robotarium import Robotarium
@@ -85,7 +86,9 @@ def controller(points: np.ndarray, goals: np.ndarray) -> np.ndarray:
     return dxi * np.minimum(1.0, SPEED / np.maximum(norms, 1e-9))
 
 
-def body_safe_pipeline(max_iterations: int | None = None) -> tuple[Step, object]:
+def body_safe_pipeline(
+    max_iterations: int | None = BODY_SAFE_MAX_ITERATIONS,
+) -> tuple[Step, object]:
     si_to_uni, uni_to_si = create_si_to_uni_mapping()
     certificate = create_body_safe_unicycle_certificate(max_iterations=max_iterations)
 
@@ -144,7 +147,12 @@ def closest_centres(x: np.ndarray) -> float:
 
 
 def run(
-    name: str, n: int, periods: int, backend: str, seed: int, max_iterations: int | None = None
+    name: str,
+    n: int,
+    periods: int,
+    backend: str,
+    seed: int,
+    max_iterations: int | None = BODY_SAFE_MAX_ITERATIONS,
 ) -> Outcome:
     """``periods`` goal periods of the pipeline ``name`` for ``n`` robots (``max_iterations``:
     the body-safe certificate's cap)."""
@@ -209,6 +217,16 @@ def run(
     return outcome
 
 
+def iteration_cap(text: str) -> int | None:
+    """``--max-iterations`` values: a positive count, or ``none`` (the solver's own caps)."""
+    if text.lower() == "none":
+        return None
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive count or 'none', got {text!r}")
+    return value
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", type=int, nargs="+", default=[50, 100, 200])
@@ -220,10 +238,11 @@ def main() -> None:
     )
     parser.add_argument(
         "--max-iterations",
-        type=int,
+        type=iteration_cap,
         nargs="+",
-        default=[None],
-        help="the body-safe certificate's iteration caps to run (default: its own, none)",
+        default=[BODY_SAFE_MAX_ITERATIONS],
+        help="the body-safe certificate's iteration caps to run, 'none' for the solver's own "
+        f"(default: the certificate's, {BODY_SAFE_MAX_ITERATIONS})",
     )
     args = parser.parse_args()
     load = os.getloadavg()
@@ -242,9 +261,10 @@ def main() -> None:
         for name in args.pipelines:
             if name == "dense" and n != 50:
                 continue
-            for cap in args.max_iterations if name == "body_safe" else [None]:
+            caps = args.max_iterations if name == "body_safe" else [None]
+            for cap in caps:
                 outcome = run(name, n, args.periods, args.backend, args.seed, cap)
-                if cap is not None:
+                if len(caps) > 1 or cap != BODY_SAFE_MAX_ITERATIONS:
                     outcome.name = f"{name} (max_iterations {cap})"
                 print(outcome.row(), flush=True)
             if outcome.relaxations:
