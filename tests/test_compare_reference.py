@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import json
 import os
 import sys
@@ -12,13 +12,9 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-_spec = importlib.util.spec_from_file_location(
-    "compare_reference", REPO / "benchmarks" / "compare_reference.py"
-)
-assert _spec is not None and _spec.loader is not None
-compare_reference = importlib.util.module_from_spec(_spec)
-sys.modules["compare_reference"] = compare_reference  # dataclasses look their module up
-_spec.loader.exec_module(compare_reference)
+# The benchmark imports its sibling modules as a script run from benchmarks/ does.
+sys.path.insert(0, str(REPO / "benchmarks"))
+compare_reference = importlib.import_module("compare_reference")
 
 # A reference with the classic API in a few lines: Euler unicycles, errors counted as the
 # v1.0.0 reference does before each step (check points 0.025 m ahead, 0.135 m apart), and a
