@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-# The benchmark imports its sibling modules as a script run from benchmarks/ does.
-sys.path.insert(0, str(REPO / "benchmarks"))
+# The benchmark imports its sibling modules as a script run from benchmarks/ does (last on
+# the path: its file names must shadow nothing the other tests import).
+sys.path.append(str(REPO / "benchmarks"))
 compare_reference = importlib.import_module("compare_reference")
 
 # A reference with the classic API in a few lines: Euler unicycles, errors counted as the
