@@ -31,9 +31,10 @@ def test_real_scheduler_and_worker_equal_local_run(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_sigint_part_way_then_resume_runs_each_variant_once(tmp_path: Path) -> None:
     sweep = tmp_path / "s.yaml"
-    # Longer runs, so the interrupt lands while tasks are still pending.
+    # Longer runs (several seconds each), so the interrupt lands while tasks are still pending
+    # even when the machine is busy.
     sweep.write_text(
-        SWEEP.replace("max_steps: 60", "max_steps: 400").replace("seeds: 3", "seeds: 5")
+        SWEEP.replace("max_steps: 60", "max_steps: 1500").replace("seeds: 3", "seeds: 5")
     )
     out = tmp_path / "out"
     command = [
