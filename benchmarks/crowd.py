@@ -264,7 +264,7 @@ def main() -> None:
             caps = args.max_iterations if name == "body_safe" else [None]
             for cap in caps:
                 outcome = run(name, n, args.periods, args.backend, args.seed, cap)
-                if len(caps) > 1 or cap != BODY_SAFE_MAX_ITERATIONS:
+                if name == "body_safe" and (len(caps) > 1 or cap != BODY_SAFE_MAX_ITERATIONS):
                     outcome.name = f"{name} (max_iterations {cap})"
                 print(outcome.row(), flush=True)
             if outcome.relaxations:
