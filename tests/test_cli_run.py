@@ -371,7 +371,9 @@ def test_sigint_in_a_real_process_exits_130_and_keeps_the_finished_policy(tmp_pa
     sets = [
         "backend.kind=kinematic",
         "partition.resolution=[100, 160]",
-        "stop.max_steps=600",
+        # Long enough (several seconds a policy) that the signal lands while temporal runs,
+        # even when this test reads the child's progress late on a busy machine.
+        "stop.max_steps=1500",
         "stop.tolerance=1e-6",
         "policies.names=[lloyd, temporal]",
         "outputs.figures=false",
@@ -399,7 +401,7 @@ def test_sigint_in_a_real_process_exits_130_and_keeps_the_finished_policy(tmp_pa
     assert "Traceback" not in rest and "interrupted during policies" in rest
     data = load_results(out)
     assert data["status"] == "interrupted" and list(data["policies"]) == ["lloyd"]
-    assert data["policies"]["lloyd"]["steps"] == 600
+    assert data["policies"]["lloyd"]["steps"] == 1500
     assert set(data["policies"]["lloyd"]["targets"]) == {"1000", "10000", "100000"}
 
 
