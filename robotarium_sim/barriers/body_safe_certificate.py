@@ -42,11 +42,11 @@ When the solver stops unfinished: holding robots
 
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
 
+from robotarium_sim import validation
 from robotarium_sim.barriers.arrays import checked_array
 from robotarium_sim.barriers.body_safe import (
     BodySafeQP,
@@ -166,9 +166,11 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         self.warn_once = True  # ours: warned once per certificate, counted every time
         self.barrier_gain = checked_gain("barrier_gain", barrier_gain)
         self.recovery_speed = checked_gain("recovery_speed", recovery_speed)
-        self.safety_margin = _non_negative("safety_margin", safety_margin)
+        self.safety_margin = validation.real("safety_margin", safety_margin, nonnegative=True)
         self.body_radius = checked_gain("body_radius", body_radius)
-        self.collision_offset = _non_negative("collision_offset", collision_offset)
+        self.collision_offset = validation.real(
+            "collision_offset", collision_offset, nonnegative=True
+        )
         self.collision_diameter = checked_gain("collision_diameter", collision_diameter)
         offset, radius = covering_disc(
             self.body_radius, self.collision_offset, self.collision_diameter
@@ -186,7 +188,9 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
         self.dead_zone = 0.5 * self.safety_margin
         self.boundary = None if boundary_points is None else checked_boundary(boundary_points)
         self.boundary_margin = (
-            radius if boundary_margin is None else _non_negative("boundary_margin", boundary_margin)
+            radius
+            if boundary_margin is None
+            else validation.real("boundary_margin", boundary_margin, nonnegative=True)
         )
         if self.boundary is not None and (
             self.boundary[1] - self.boundary[0] <= 2.0 * self.boundary_margin
@@ -374,13 +378,3 @@ class BodySafeUnicycleCertificate(BarrierCertificate):
             hit[pairs.ravel()] = True
             hit[walls] = True
             self.violation_steps += hit
-
-
-def _non_negative(name: str, value: float) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a number; got {value!r}") from error
-    if not (math.isfinite(number) and number >= 0.0):
-        raise ValueError(f"{name} must be finite and non-negative; got {value!r}")
-    return number
