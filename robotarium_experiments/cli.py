@@ -165,6 +165,13 @@ def _add_check(commands: _Commands) -> None:
     )
     evidence.add_argument("sweeps", nargs="+", metavar="DIR", help="sweep directories")
     evidence.add_argument("--out", metavar="DIR", default="evidence", help="output directory")
+    evidence.add_argument(
+        "--lend-from",
+        metavar="DIR",
+        help="a sweep whose runs lend the Lloyd and temporal times to runs that lack them "
+        "(power-weight sweeps), matched on the scenario apart from the controllers run and "
+        "their power weights",
+    )
 
 
 def _add_force(parser: argparse.ArgumentParser) -> None:
@@ -412,7 +419,7 @@ def _evidence(args: argparse.Namespace) -> int:
     from robotarium_experiments.sweep.evidence import write_evidence
 
     try:
-        paths = write_evidence(args.sweeps, args.out)
+        paths = write_evidence(args.sweeps, args.out, lender=args.lend_from)
     except FileNotFoundError as error:
         print(f"robotarium-sim: {error}", file=sys.stderr)
         return 2

@@ -7,18 +7,32 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from robotarium_experiments.cli import main
+from robotarium_experiments.scenario.loader import validate_data
 from robotarium_experiments.sweep.evidence import (
     PUBLISHED,
+    lend_controllers,
     load_setting,
     paper_order_holds,
+    start_key,
     summarize_setting,
 )
+from robotarium_experiments.sweep.expand import expand
+from robotarium_experiments.sweep.schema import load_sweep
+
+EVIDENCE = Path(__file__).resolve().parents[1] / "scenarios" / "evidence"
 
 
-def fake_sweep(root: Path, name: str, times: list[dict[str, float]]) -> Path:
-    """A sweep directory with one complete results.json per entry of ``times``."""
+def fake_sweep(
+    root: Path,
+    name: str,
+    times: list[dict[str, float]],
+    scenarios: list[dict[str, object]] | None = None,
+) -> Path:
+    """A sweep directory with one complete results.json per entry of ``times`` (and the
+    run's scenario.yaml from ``scenarios``)."""
     d = root / name
     (d / "runs").mkdir(parents=True)
     (d / "sweep.yaml").write_text(f"name: {name}\ndescription: a test setting\nbase: x.yaml\n")
@@ -28,6 +42,8 @@ def fake_sweep(root: Path, name: str, times: list[dict[str, float]]) -> Path:
         policies = {n: {"targets": {"100000": {"owner": {"mean": v}}}} for n, v in t.items()}
         doc = {"status": "complete", "targets": {"counts": [100000]}, "policies": policies}
         (run / "results.json").write_text(json.dumps(doc))
+        if scenarios is not None:
+            (run / "scenario.yaml").write_text(yaml.safe_dump(scenarios[i]))
     failed = d / "runs" / "broken"
     failed.mkdir()
     (failed / "results.json").write_text(json.dumps({"status": "failed", "policies": {}}))
@@ -93,3 +109,85 @@ def test_cli_writes_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert csv[0].startswith("setting,quantity,n,mean") and len(csv) == 1 + 2 * 3
     assert main(["evidence", str(tmp_path / "nothing")]) == 2
     assert "not a sweep directory" in capsys.readouterr().err
+
+
+def scenario_of(seed: int, names: list[str], weights: str = "scaled") -> dict[str, object]:
+    return {
+        "name": f"s{seed}-{names}",
+        "seed": 0,
+        "robots": {"initial": {"seed": seed}},
+        "policies": {"names": names, "saturate": True, "power_weights": weights},
+        "outputs": {"video": False},
+    }
+
+
+def test_a_power_sweep_borrows_lloyd_and_temporal_from_runs_of_the_same_start(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    std = fake_sweep(
+        tmp_path,
+        "std",
+        [
+            {"lloyd": 1.8, "temporal": 1.5, "power": 1.6},
+            {"lloyd": 2.0, "temporal": 1.6, "power": 1.7},
+        ],
+        [scenario_of(s, ["lloyd", "temporal", "power"]) for s in (0, 1)],
+    )
+    # Seeds 1 and 0 (in another order), and seed 7, which std did not run.
+    power = fake_sweep(
+        tmp_path,
+        "speed",
+        [{"power": 1.65}, {"power": 1.62}, {"power": 1.9}],
+        [scenario_of(s, ["power"], "speed") for s in (1, 0, 7)],
+    )
+    lent = lend_controllers(load_setting(power), load_setting(std))
+    assert (lent.lent_by, lent.lent) == ("std", 2)
+    assert list(lent.times) == [
+        {"power": 1.65, "lloyd": 2.0, "temporal": 1.6},
+        {"power": 1.62, "lloyd": 1.8, "temporal": 1.5},
+        {"power": 1.9},
+    ]
+    row = summarize_setting(lent)
+    assert row["n"] == 2 and row["runs"] == 3
+    assert row["power_ratio"]["mean"] == pytest.approx((1.65 / 1.6 + 1.62 / 1.5) / 2)
+    assert row["paper_order"] == 1.0
+    out = tmp_path / "ev"
+    assert main(["evidence", str(power), "--lend-from", str(std), "--out", str(out)]) == 0
+    md = (out / "evidence.md").read_text()
+    assert "Lloyd and temporal from `std`'s runs of the same scenario (2 of 3 runs)" in md
+    assert "| speed | 2 | 1.056 |" in md  # power / temporal over the two matched starts
+
+
+def test_runs_of_another_start_or_density_lend_nothing(tmp_path: Path) -> None:
+    other = scenario_of(0, ["temporal"])
+    other["density"] = {"sigma_reading": "covariance"}
+    std = fake_sweep(tmp_path, "printed", [{"temporal": 2.3}], [other])
+    power = fake_sweep(tmp_path, "speed", [{"power": 1.6}], [scenario_of(0, ["power"])])
+    lent = lend_controllers(load_setting(power), load_setting(std))
+    assert lent.lent == 0 and list(lent.times) == [{"power": 1.6}]
+    assert start_key(scenario_of(3, ["power"], "speed")) == start_key(
+        scenario_of(3, ["lloyd", "temporal"])
+    )
+    assert start_key(scenario_of(3, ["power"])) != start_key(scenario_of(4, ["power"]))
+
+
+@pytest.mark.parametrize("path", sorted(EVIDENCE.glob("*.yaml")), ids=lambda p: p.stem)
+def test_the_committed_evidence_sweeps_run_50_valid_starts(path: Path) -> None:
+    spec, base, _ = load_sweep(path)
+    variants = expand(spec, base)
+    assert len(variants) >= 50
+    assert [v.error for v in variants if v.error] == []
+    assert base["backend"]["kind"] == "pybullet"
+
+
+def test_the_power_sweeps_start_where_paper_std_lends_its_runs() -> None:
+    def keys(name: str) -> list[str]:
+        spec, base, _ = load_sweep(EVIDENCE / f"{name}.yaml")
+        return [
+            start_key(validate_data(v.data).model_dump(mode="json")) for v in expand(spec, base)
+        ]
+
+    lender = keys("paper_std_pybullet")
+    assert len(set(lender)) == 50
+    for name in ("power_speed_pybullet", "power_wmax02_pybullet", "power_wmax06_pybullet"):
+        assert keys(name) == lender, name

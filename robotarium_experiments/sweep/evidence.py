@@ -6,10 +6,16 @@ mean time to a target and of the ratios Lloyd / temporal and power / temporal (m
 interval of the mean, 5th-95th percentile), how often the paper's order (temporal fastest,
 then power, then Lloyd) holds, and where the published values fall in the distribution (the
 fraction of our starts below them). Written as evidence.md, evidence.csv and evidence.png.
+
+A power-weight sweep need not run the Lloyd and temporal controllers again: their runs do not
+read the power weights, so `lend_controllers` takes them from another sweep's run of the same
+scenario (same start, density, targets, backend; only the controllers run and their power
+weights differ).
 """
 
 from __future__ import annotations
 
+import copy
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -22,6 +28,20 @@ import yaml
 from robotarium_experiments.outputs import atomic_path, atomic_write_text
 from robotarium_experiments.sweep.stats import mean_ci, policy_times
 from robotarium_experiments.tables import PUBLISHED_TABLE2
+
+#: Scenario fields a borrowed Lloyd or temporal run may differ in: the controllers run, the
+#: power controller's weights, the outputs, and the names.
+NOT_MATCHED = (
+    ("name",),
+    ("description",),
+    ("outputs",),
+    ("policies", "names"),
+    ("policies", "power_weights"),
+    ("policies", "power_weight_max"),
+    ("policies", "power_weight_values"),
+)
+#: The controllers that do not read the power weights, so a matching run can lend them.
+LENDABLE = ("lloyd", "temporal")
 
 #: Table II at 100,000 targets (s).
 PUBLISHED_TIMES = PUBLISHED_TABLE2[100_000]
@@ -47,11 +67,35 @@ PUBLISHED = {
 
 @dataclass(frozen=True)
 class Setting:
-    """The runs of one sweep: its name and description, and per run the policies' times."""
+    """The runs of one sweep: its name and description, and per run the policies' times and
+    the key that matches it with another sweep's run of the same scenario (`start_key`;
+    ``None`` without a scenario.yaml). ``lent_by`` names the sweep that lent controllers,
+    ``lent`` counts the runs that borrowed."""
 
     name: str
     description: str
     times: tuple[Mapping[str, float], ...]
+    keys: tuple[str | None, ...]
+    lent_by: str | None = None
+    lent: int = 0
+
+
+def start_key(scenario: Mapping[str, Any]) -> str:
+    """The resolved scenario without the fields of `NOT_MATCHED`, as canonical JSON."""
+    doc = copy.deepcopy(dict(scenario))
+    for *sections, field in NOT_MATCHED:
+        parent = doc
+        for section in sections:
+            parent = parent.get(section) or {}
+        parent.pop(field, None)
+    return json.dumps(doc, sort_keys=True)
+
+
+def _run_key(run: Path) -> str | None:
+    path = run / "scenario.yaml"
+    if not path.is_file():
+        return None
+    return start_key(yaml.safe_load(path.read_text(encoding="utf-8")) or {})
 
 
 def load_setting(directory: str | Path, target_count: int | None = None) -> Setting:
@@ -67,16 +111,35 @@ def load_setting(directory: str | Path, target_count: int | None = None) -> Sett
     if not spec_path.is_file():
         raise FileNotFoundError(f"{d}: not a sweep directory (no sweep.yaml)")
     spec = yaml.safe_load(spec_path.read_text(encoding="utf-8")) or {}
-    times = []
+    times, keys = [], []
     for path in sorted(d.glob("runs/*/results.json")):
         results = json.loads(path.read_text(encoding="utf-8"))
         if results.get("status") == "complete":
             times.append(policy_times(results, target_count))
+            keys.append(_run_key(path.parent))
     return Setting(
         name=str(spec.get("name") or d.name),
         description=" ".join(str(spec.get("description", "")).split()),
         times=tuple(times),
+        keys=tuple(keys),
     )
+
+
+def lend_controllers(setting: Setting, lender: Setting) -> Setting:
+    """``setting`` with each run's missing Lloyd and temporal times taken from ``lender``'s
+    run of the same scenario (`start_key`); runs without a match keep what they have."""
+    by_key = {k: t for k, t in zip(lender.keys, lender.times, strict=True) if k is not None}
+    times, lent = [], 0
+    for key, own in zip(setting.keys, setting.times, strict=True):
+        found = by_key.get(key) if key is not None else None
+        missing = [n for n in LENDABLE if n not in own and found is not None and n in found]
+        if missing:
+            own = {**own, **{n: found[n] for n in missing}}
+            lent += 1
+        times.append(own)
+    if not lent:
+        return setting
+    return Setting(setting.name, setting.description, tuple(times), setting.keys, lender.name, lent)
 
 
 def describe(values: Sequence[float], published: float) -> dict[str, Any]:
@@ -117,6 +180,8 @@ def summarize_setting(setting: Setting) -> dict[str, Any]:
     """
     row: dict[str, Any] = {"setting": setting.name, "description": setting.description}
     row["n"] = len(values_of(setting, "temporal"))
+    row["runs"] = len(setting.times)
+    row["lent_by"], row["lent"] = setting.lent_by, setting.lent
     for key in QUANTITIES:
         values = values_of(setting, key)
         if values:
@@ -178,7 +243,14 @@ def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
                 f"{100 * row['temporal_fastest']:.0f}% |"
             )
     out += ["", "Settings:", ""]
-    out += [f"- `{row['setting']}`: {row['description']}" for row in rows]
+    for row in rows:
+        line = f"- `{row['setting']}`: {row['description']}"
+        if row.get("lent_by"):
+            line += (
+                f" Lloyd and temporal from `{row['lent_by']}`'s runs of the same scenario "
+                f"({row['lent']} of {row['runs']} runs)."
+            )
+        out.append(line)
     return "\n".join(out) + "\n"
 
 
@@ -234,11 +306,18 @@ def plot_evidence(path: str | Path, settings: Sequence[Setting]) -> None:
 
 
 def write_evidence(
-    directories: Sequence[str | Path], out: str | Path, target_count: int | None = None
+    directories: Sequence[str | Path],
+    out: str | Path,
+    target_count: int | None = None,
+    lender: str | Path | None = None,
 ) -> list[Path]:
     """Read every sweep of ``directories`` and write evidence.md, evidence.csv and
-    evidence.png into ``out`` (created)."""
+    evidence.png into ``out`` (created); with ``lender`` (a sweep directory), runs lacking
+    the Lloyd or temporal controller borrow them from it (`lend_controllers`)."""
     settings = [load_setting(d, target_count) for d in directories]
+    if lender is not None:
+        lending = load_setting(lender, target_count)
+        settings = [lend_controllers(s, lending) for s in settings]
     rows = [summarize_setting(s) for s in settings]
     o = Path(out)
     o.mkdir(parents=True, exist_ok=True)

@@ -1,21 +1,22 @@
 # Evidence for the paper's Table II (issue: the power weights): the power-diagram controller
-# with w_i = 0.6 m v_i / max v against the temporal controller, Sigma read as a standard deviation, on the
-# PyBullet testbed, from 20 seeded initial configurations (w_max 0.4 m is
-# paper_std_pybullet.yaml, 50 starts).
+# alone, with w_i = 0.6 m v_i / max v, Sigma read as a standard deviation, on the
+# PyBullet testbed, from the 50 seeded starts of paper_std_pybullet.yaml (w_max 0.4 m), whose
+# runs lend the Lloyd and temporal times (they do not read the power weights).
 #
 #   robotarium-sim sweep scenarios/evidence/power_wmax06_pybullet.yaml --workers 2
+#   robotarium-sim evidence sweeps/power_wmax06_pybullet --lend-from sweeps/paper_std_pybullet
 name: power_wmax06_pybullet
 description: >-
-  power weights w_i = 0.6 m v_i / max v, temporal and power controllers, Sigma a standard deviation, PyBullet,
-  20 starts.
+  power weights w_i = 0.6 m v_i / max v, power controller only, Sigma a standard deviation, PyBullet,
+  50 starts.
 base: ../paper.yaml
 fixed:
   backend.kind: pybullet
   density.sigma_reading: standard_deviation
   targets.density: null
-  policies.names: [temporal, power]
+  policies.names: [power]
   policies.power_weights: scaled
   policies.power_weight_max: 0.6
-seeds: 20
+seeds: 50
 seed_field: robots.initial.seed
 reference: temporal
