@@ -58,10 +58,12 @@ PAPER_SPEED_RATIOS: tuple[int, ...] = (2, 3, 1, 1, 2, 2, 3, 2, 2, 3)
 #: The paper's top speed in v_i = 0.15 r_i min(1 / r), m/s.
 PAPER_TOP_SPEED = 0.15
 
-#: ``speed_scale`` at which the temporal controller's mean time to reach 100,000 targets on
-#: the paper's setting comes out at the published 1.5333 s (DESIGN.md 4(a)); fitted from our
-#: ideal runs (three seeded starts), not printed in the paper. It makes the ratio-1 speed
-#: about 0.076 m/s instead of the printed 0.05.
+#: A model study, not a setting a robot can run: the ``speed_scale`` at which the temporal
+#: controller's ideal mean time to reach 100,000 targets under Sigma read as printed (a
+#: covariance) comes out at the published 1.5333 s (DESIGN.md 4(a)); fitted from our ideal
+#: runs, not printed in the paper. It drives the fastest robots at 0.228 m/s, over the
+#: GRITSbot's 0.2 m/s, so no scenario accepts it; Sigma read as a standard deviation meets
+#: the published time at the printed speeds instead.
 PUBLISHED_SPEED_SCALE = 1.52
 
 #: The shared density (23) objects, one per reading of its Sigma: one object each, so the
@@ -189,6 +191,7 @@ class CoverageSettings:
 def paper_setting(
     *,
     speed_scale: float = 1.0,
+    sigma_reading: str = "covariance",
     power_weights: PowerWeights | ArrayLike = "speed",
     power_weight_max: float | None = None,
     method: Method = "grid",
@@ -201,23 +204,27 @@ def paper_setting(
     ``speed_scale = 1`` (as printed); k_i = r_i min(1/r) (1/3, 2/3, 1); density (23); the
     arena [-1.6, 1.6] x [-1, 1]; a 400 x 640 grid.
 
-    ``speed_scale`` (DESIGN.md 4(a)): with the printed speeds the temporal mean time is near
-    2.3 s, not the published 1.53 s; `PUBLISHED_SPEED_SCALE` (about 1.52, a ratio-1 speed of
-    about 0.076 m/s) reproduces it. It scales the speeds only, not the gains. Note that at
-    1.52 the fastest robots' 0.228 m/s exceeds the testbed's 0.2 m/s (the barrier's
-    ``magnitude_limit`` and the wheel limit then cap them on the testbed).
+    ``sigma_reading`` (DESIGN.md 4(d)): Sigma = 0.3 I of (23) as printed, a covariance, or
+    read as a standard deviation of 0.3 m (`scenarios/paper.yaml`'s reading).
+
+    ``speed_scale`` (DESIGN.md 4(a)) scales the speeds only, not the gains. Under the printed
+    reading the temporal mean time is near 2.3 s at the printed speeds, not the published
+    1.53 s; `PUBLISHED_SPEED_SCALE` (a model study: its fastest robots would exceed the
+    GRITSbot's 0.2 m/s) brings it there.
     """
     if not (isinstance(speed_scale, (int, float)) and math.isfinite(speed_scale)):
         raise ValueError(f"speed_scale must be a finite number, got {speed_scale!r}")
     if speed_scale <= 0:
         raise ValueError(f"speed_scale must be positive, got {speed_scale!r}")
+    # The shared objects keep the grid cache warm; an unknown reading raises in paper_density.
+    density = PAPER_DENSITIES.get(sigma_reading) or paper_density(sigma_reading)
     r = np.array(PAPER_SPEED_RATIOS, dtype=float)
     unit = float(np.min(1.0 / r))
     pw = power_weights if isinstance(power_weights, str) else np.asarray(power_weights, float)
     return CoverageSettings(
         speeds=speed_scale * PAPER_TOP_SPEED * r * unit,
         gains=r * unit,
-        density=PAPER_DENSITY,
+        density=density,
         domain=Domain(),
         method=method,
         resolution=tuple(resolution),  # type: ignore[arg-type]

@@ -20,5 +20,5 @@ reference: temporal         # differences and the "not fastest" list are against
 # target_count: 100000      # default: the largest of targets.counts
 # A grid over other fields multiplies the runs, e.g.
 # vary:
-#   robots.speed_scale: [1.0, 1.52]
+#   robots.speed_scale: [0.8, 1.0]
 #   partition.resolution: [[200, 320], [400, 640]]

@@ -81,6 +81,17 @@ def test_paper_setting_numbers() -> None:
         paper_setting(speed_scale=0.0)
 
 
+def test_paper_setting_reads_sigma_either_way() -> None:
+    # At a Gaussian's centre (23) peaks at 0.5 / (2 pi s^2) (the other one adds < 3e-4):
+    # s^2 = 0.3 as printed, 0.09 read as a standard deviation.
+    printed = float(paper_setting().density(0.8, 0.8))
+    std = float(paper_setting(sigma_reading="standard_deviation").density(0.8, 0.8))
+    assert printed == pytest.approx(0.5 / (2 * np.pi * 0.3), rel=3e-4)
+    assert std == pytest.approx(0.5 / (2 * np.pi * 0.09), rel=1e-6)
+    with pytest.raises(ValueError, match=r"sigma_reading must be one of .* got 'variance'"):
+        paper_setting(sigma_reading="variance")
+
+
 def test_power_weight_mappings() -> None:
     s = paper_setting()
     np.testing.assert_array_equal(s.power_weight_vector(), s.speeds)  # "speed": w_i = v_i
