@@ -151,11 +151,14 @@ def test_a_power_sweep_borrows_lloyd_and_temporal_from_runs_of_the_same_start(
     assert row["n"] == 2 and row["runs"] == 3
     assert row["power_ratio"]["mean"] == pytest.approx((1.65 / 1.6 + 1.62 / 1.5) / 2)
     assert row["paper_order"] == 1.0
+    # The temporal mean and Lloyd / temporal are std's own numbers: reported there only.
+    assert "temporal" not in row and "lloyd_ratio" not in row
     out = tmp_path / "ev"
     assert main(["evidence", str(power), "--lend-from", str(std), "--out", str(out)]) == 0
     md = (out / "evidence.md").read_text()
     assert "Lloyd and temporal from `std`'s runs of the same scenario (2 of 3 runs)" in md
     assert "| speed | 2 | 1.056 |" in md  # power / temporal over the two matched starts
+    assert "| speed |" not in md.split("## power / temporal")[0]
 
 
 def test_runs_of_another_start_or_density_lend_nothing(tmp_path: Path) -> None:

@@ -69,8 +69,8 @@ PUBLISHED = {
 class Setting:
     """The runs of one sweep: its name and description, and per run the policies' times and
     the key that matches it with another sweep's run of the same scenario (`start_key`;
-    ``None`` without a scenario.yaml). ``lent_by`` names the sweep that lent controllers,
-    ``lent`` counts the runs that borrowed."""
+    ``None`` without a scenario.yaml). ``lent_by`` names the sweep that lent the controllers
+    ``lent_names``, ``lent`` counts the runs that borrowed."""
 
     name: str
     description: str
@@ -78,6 +78,7 @@ class Setting:
     keys: tuple[str | None, ...]
     lent_by: str | None = None
     lent: int = 0
+    lent_names: frozenset[str] = frozenset()
 
 
 def start_key(scenario: Mapping[str, Any]) -> str:
@@ -129,17 +130,26 @@ def lend_controllers(setting: Setting, lender: Setting) -> Setting:
     """``setting`` with each run's missing Lloyd and temporal times taken from ``lender``'s
     run of the same scenario (`start_key`); runs without a match keep what they have."""
     by_key = {k: t for k, t in zip(lender.keys, lender.times, strict=True) if k is not None}
-    times, lent = [], 0
+    times, lent, names = [], 0, set()
     for key, own in zip(setting.keys, setting.times, strict=True):
         found = by_key.get(key) if key is not None else None
         missing = [n for n in LENDABLE if n not in own and found is not None and n in found]
         if missing:
             own = {**own, **{n: found[n] for n in missing}}
             lent += 1
+            names.update(missing)
         times.append(own)
     if not lent:
         return setting
-    return Setting(setting.name, setting.description, tuple(times), setting.keys, lender.name, lent)
+    return Setting(
+        setting.name,
+        setting.description,
+        tuple(times),
+        setting.keys,
+        lender.name,
+        lent,
+        frozenset(names),
+    )
 
 
 def describe(values: Sequence[float], published: float) -> dict[str, Any]:
@@ -166,7 +176,10 @@ def paper_order_holds(times: Mapping[str, float]) -> bool:
 
 
 def values_of(setting: Setting, key: str) -> list[float]:
-    """Quantity ``key`` of every run of ``setting`` that ran the controllers it needs."""
+    """Quantity ``key`` of every run of ``setting`` that has the controllers it needs; none
+    when all of them were lent (the quantity is the lender's, reported there)."""
+    if NEEDS[key] <= setting.lent_names:
+        return []
     _, value = QUANTITIES[key]
     return [value(t) for t in setting.times if NEEDS[key] <= set(t)]
 
@@ -175,13 +188,14 @@ def summarize_setting(setting: Setting) -> dict[str, Any]:
     """One row of evidence: per quantity `describe` over the runs that have it, and the
     paper's order's frequency over the runs with all three controllers.
 
-    ``n`` counts the runs with the temporal controller; a quantity no run has is left out,
-    and the order frequencies are ``None`` without a run of all three.
+    ``n`` counts the runs with the temporal controller (own or lent); a quantity no run has
+    is left out, and the order frequencies are ``None`` without a run of all three.
     """
     row: dict[str, Any] = {"setting": setting.name, "description": setting.description}
-    row["n"] = len(values_of(setting, "temporal"))
+    row["n"] = sum("temporal" in t for t in setting.times)
     row["runs"] = len(setting.times)
     row["lent_by"], row["lent"] = setting.lent_by, setting.lent
+    row["lent_names"] = setting.lent_names
     for key in QUANTITIES:
         values = values_of(setting, key)
         if values:
@@ -221,6 +235,8 @@ def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         ]
         for row in rows:
             d = row.get(key)
+            if d is None and NEEDS[key] <= row["lent_names"]:
+                continue  # the lender's row
             if d is None:
                 out.append(f"| {row['setting']} | 0 | — | — | — | — |")
                 continue
