@@ -18,6 +18,7 @@ from robotarium_experiments.sweep.evidence import (
     paper_order_holds,
     start_key,
     summarize_setting,
+    values_of,
 )
 from robotarium_experiments.sweep.expand import expand
 from robotarium_experiments.sweep.schema import load_sweep
@@ -60,6 +61,7 @@ def test_summary_of_a_setting(tmp_path: Path) -> None:
     times[0]["power"] = 1.3 * times[0]["temporal"]  # power slower than Lloyd: order broken
     setting = load_setting(fake_sweep(tmp_path, "std", times))
     assert setting.name == "std" and len(setting.times) == 40  # the failed run is left out
+    assert set(setting.starts) == {None}  # no scenario.yaml: no seed to mark
     row = summarize_setting(setting)
     assert row["n"] == 40
     t = row["temporal"]
@@ -153,6 +155,9 @@ def test_a_power_sweep_borrows_lloyd_and_temporal_from_runs_of_the_same_start(
     assert row["paper_order"] == 1.0
     # The temporal mean and Lloyd / temporal are std's own numbers: reported there only.
     assert "temporal" not in row and "lloyd_ratio" not in row
+    assert lent.starts == (1, 0, 7)
+    assert values_of(lent, "power_ratio", start=0) == [pytest.approx(1.62 / 1.5)]
+    assert values_of(lent, "temporal") == []
     out = tmp_path / "ev"
     assert main(["evidence", str(power), "--lend-from", str(std), "--out", str(out)]) == 0
     md = (out / "evidence.md").read_text()

@@ -18,7 +18,7 @@ from __future__ import annotations
 import copy
 import json
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +42,9 @@ NOT_MATCHED = (
 )
 #: The controllers that do not read the power weights, so a matching run can lend them.
 LENDABLE = ("lloyd", "temporal")
+
+#: The initial poses' seed of scenarios/paper.yaml (the main job), marked in the figure.
+MAIN_JOB_START = 0
 
 #: Table II at 100,000 targets (s).
 PUBLISHED_TIMES = PUBLISHED_TABLE2[100_000]
@@ -67,15 +70,17 @@ PUBLISHED = {
 
 @dataclass(frozen=True)
 class Setting:
-    """The runs of one sweep: its name and description, and per run the policies' times and
-    the key that matches it with another sweep's run of the same scenario (`start_key`;
-    ``None`` without a scenario.yaml). ``lent_by`` names the sweep that lent the controllers
-    ``lent_names``, ``lent`` counts the runs that borrowed."""
+    """The runs of one sweep: its name and description, and per run the policies' times,
+    the key that matches it with another sweep's run of the same scenario (`start_key`) and
+    the seed of its initial poses (both ``None`` without a scenario.yaml). ``lent_by`` names
+    the sweep that lent the controllers ``lent_names``; ``lent`` counts the runs that
+    borrowed."""
 
     name: str
     description: str
     times: tuple[Mapping[str, float], ...]
     keys: tuple[str | None, ...]
+    starts: tuple[int | None, ...]
     lent_by: str | None = None
     lent: int = 0
     lent_names: frozenset[str] = frozenset()
@@ -92,11 +97,14 @@ def start_key(scenario: Mapping[str, Any]) -> str:
     return json.dumps(doc, sort_keys=True)
 
 
-def _run_key(run: Path) -> str | None:
+def _run_identity(run: Path) -> tuple[str | None, int | None]:
+    """`start_key` and the initial poses' seed of a run, from its resolved scenario.yaml."""
     path = run / "scenario.yaml"
     if not path.is_file():
-        return None
-    return start_key(yaml.safe_load(path.read_text(encoding="utf-8")) or {})
+        return None, None
+    scenario = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    seed = ((scenario.get("robots") or {}).get("initial") or {}).get("seed")
+    return start_key(scenario), scenario.get("seed") if seed is None else seed
 
 
 def load_setting(directory: str | Path, target_count: int | None = None) -> Setting:
@@ -112,17 +120,18 @@ def load_setting(directory: str | Path, target_count: int | None = None) -> Sett
     if not spec_path.is_file():
         raise FileNotFoundError(f"{d}: not a sweep directory (no sweep.yaml)")
     spec = yaml.safe_load(spec_path.read_text(encoding="utf-8")) or {}
-    times, keys = [], []
+    times, identities = [], []
     for path in sorted(d.glob("runs/*/results.json")):
         results = json.loads(path.read_text(encoding="utf-8"))
         if results.get("status") == "complete":
             times.append(policy_times(results, target_count))
-            keys.append(_run_key(path.parent))
+            identities.append(_run_identity(path.parent))
     return Setting(
         name=str(spec.get("name") or d.name),
         description=" ".join(str(spec.get("description", "")).split()),
         times=tuple(times),
-        keys=tuple(keys),
+        keys=tuple(k for k, _ in identities),
+        starts=tuple(seed for _, seed in identities),
     )
 
 
@@ -141,14 +150,8 @@ def lend_controllers(setting: Setting, lender: Setting) -> Setting:
         times.append(own)
     if not lent:
         return setting
-    return Setting(
-        setting.name,
-        setting.description,
-        tuple(times),
-        setting.keys,
-        lender.name,
-        lent,
-        frozenset(names),
+    return replace(
+        setting, times=tuple(times), lent_by=lender.name, lent=lent, lent_names=frozenset(names)
     )
 
 
@@ -175,13 +178,21 @@ def paper_order_holds(times: Mapping[str, float]) -> bool:
     return times["temporal"] < times["power"] < times["lloyd"]
 
 
-def values_of(setting: Setting, key: str) -> list[float]:
-    """Quantity ``key`` of every run of ``setting`` that has the controllers it needs; none
-    when all of them were lent (the quantity is the lender's, reported there)."""
+def runs_having(setting: Setting, key: str) -> list[int]:
+    """The runs of ``setting`` that have the controllers quantity ``key`` needs; none when
+    all of them were lent (the quantity is the lender's, reported there)."""
     if NEEDS[key] <= setting.lent_names:
         return []
+    return [i for i, t in enumerate(setting.times) if NEEDS[key] <= set(t)]
+
+
+def values_of(setting: Setting, key: str, start: int | None = None) -> list[float]:
+    """Quantity ``key`` over `runs_having`; with ``start``, of the runs from that seed only."""
     _, value = QUANTITIES[key]
-    return [value(t) for t in setting.times if NEEDS[key] <= set(t)]
+    runs = runs_having(setting, key)
+    if start is not None:
+        runs = [i for i in runs if setting.starts[i] == start]
+    return [value(setting.times[i]) for i in runs]
 
 
 def summarize_setting(setting: Setting) -> dict[str, Any]:
@@ -285,13 +296,16 @@ def render_csv(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_evidence(path: str | Path, settings: Sequence[Setting]) -> None:
+def plot_evidence(
+    path: str | Path, settings: Sequence[Setting], mark_start: int | None = MAIN_JOB_START
+) -> None:
     """evidence.png: per quantity, each setting's distribution over its starts (box and
-    points) with the published value as a red line."""
+    points) with the published value as a red line and the run from seed ``mark_start`` as
+    a black diamond."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(12, 0.9 + 0.55 * max(len(settings), 2)), layout="constrained")
+    fig = Figure(figsize=(12, 1.2 + 0.55 * max(len(settings), 2)), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, len(QUANTITIES), sharey=True)
     rng = np.random.default_rng(0)  # jitter of the points only
@@ -312,11 +326,25 @@ def plot_evidence(path: str | Path, settings: Sequence[Setting]) -> None:
             ax.scatter(
                 data[i], i + rng.uniform(-0.15, 0.15, len(data[i])), s=8, alpha=0.5, color="#4c72b0"
             )
+        marked = [(v, i) for i in shown for v in values_of(settings[i], key, mark_start)]
+        if mark_start is not None and marked:
+            xs, ys = zip(*marked, strict=True)
+            ax.scatter(
+                xs,
+                ys,
+                marker="D",
+                s=28,
+                color="black",
+                zorder=3,
+                label=f"seed {mark_start} (paper.yaml's start)",
+            )
         ax.axvline(PUBLISHED[key], color="#d62728", lw=1.5, label="published")
         ax.set_title(label)
         ax.set_yticks(y, [s.name for s in settings])
         ax.grid(axis="x", alpha=0.3)
-    axes[0].legend(loc="lower left", fontsize=8)
+    axes[0].invert_yaxis()  # the settings top to bottom in the order given
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
 
