@@ -172,6 +172,11 @@ def _add_check(commands: _Commands) -> None:
         "(power-weight sweeps), matched on the scenario apart from the controllers run and "
         "their power weights",
     )
+    evidence.add_argument(
+        "--converged-only",
+        action="store_true",
+        help="leave out the times of controllers stopped at max_steps before converging",
+    )
 
 
 def _add_force(parser: argparse.ArgumentParser) -> None:
@@ -419,7 +424,9 @@ def _evidence(args: argparse.Namespace) -> int:
     from robotarium_experiments.sweep.evidence import write_evidence
 
     try:
-        paths = write_evidence(args.sweeps, args.out, lender=args.lend_from)
+        paths = write_evidence(
+            args.sweeps, args.out, lender=args.lend_from, converged_only=args.converged_only
+        )
     except FileNotFoundError as error:
         print(f"robotarium-sim: {error}", file=sys.stderr)
         return 2

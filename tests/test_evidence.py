@@ -31,16 +31,22 @@ def fake_sweep(
     name: str,
     times: list[dict[str, float]],
     scenarios: list[dict[str, object]] | None = None,
+    stopped: dict[int, set[str]] | None = None,
 ) -> Path:
     """A sweep directory with one complete results.json per entry of ``times`` (and the
-    run's scenario.yaml from ``scenarios``)."""
+    run's scenario.yaml from ``scenarios``); the controllers ``stopped[i]`` of run i stopped
+    at max_steps."""
     d = root / name
     (d / "runs").mkdir(parents=True)
     (d / "sweep.yaml").write_text(f"name: {name}\ndescription: a test setting\nbase: x.yaml\n")
     for i, t in enumerate(times):
         run = d / "runs" / f"s{i}"
         run.mkdir()
-        policies = {n: {"targets": {"100000": {"owner": {"mean": v}}}} for n, v in t.items()}
+        late = (stopped or {}).get(i, set())
+        policies = {
+            n: {"targets": {"100000": {"owner": {"mean": v}}}, "converged": n not in late}
+            for n, v in t.items()
+        }
         doc = {"status": "complete", "targets": {"counts": [100000]}, "policies": policies}
         (run / "results.json").write_text(json.dumps(doc))
         if scenarios is not None:
@@ -199,3 +205,21 @@ def test_the_power_sweeps_start_where_paper_std_lends_its_runs() -> None:
     assert len(set(lender)) == 50
     for name in ("power_speed_pybullet", "power_wmax02_pybullet", "power_wmax06_pybullet"):
         assert keys(name) == lender, name
+
+
+def test_runs_stopped_before_converging_are_counted_and_can_be_left_out(tmp_path: Path) -> None:
+    times = [{"lloyd": 1.8, "temporal": 1.5, "power": p} for p in (1.6, 1.9, 1.65, 1.7)]
+    d = fake_sweep(tmp_path, "std", times, stopped={1: {"power"}, 3: {"power", "temporal"}})
+    row = summarize_setting(load_setting(d))
+    assert row["convergence"] == {"lloyd": (4, 0), "temporal": (4, 1), "power": (4, 2)}
+    assert row["power_ratio"]["n"] == 4
+    only = summarize_setting(load_setting(d, converged_only=True))
+    assert only["convergence"] == row["convergence"]  # still counted
+    assert only["power_ratio"]["n"] == 2
+    assert only["power_ratio"]["mean"] == pytest.approx((1.6 + 1.65) / 2 / 1.5)
+    assert only["temporal"]["n"] == 3 and only["paper_order"] == 1.0  # runs 0 and 2 have all three
+    out = tmp_path / "ev"
+    assert main(["evidence", str(d), "--converged-only", "--out", str(out)]) == 0
+    md = (out / "evidence.md").read_text()
+    assert "Converged runs only" in md
+    assert "| std | power | 4 | 2 | 2 |" in md and "| std | lloyd | 4 | 4 | 0 |" in md

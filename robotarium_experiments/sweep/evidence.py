@@ -60,7 +60,8 @@ NEEDS = {
     "lloyd_ratio": {"lloyd", "temporal"},
     "power_ratio": {"power", "temporal"},
 }
-ALL_THREE = {"lloyd", "temporal", "power"}
+ALL_THREE_ORDER = ("lloyd", "temporal", "power")
+ALL_THREE = set(ALL_THREE_ORDER)
 PUBLISHED = {
     "temporal": PUBLISHED_TIMES["temporal"],
     "lloyd_ratio": PUBLISHED_TIMES["lloyd"] / PUBLISHED_TIMES["temporal"],
@@ -72,15 +73,18 @@ PUBLISHED = {
 class Setting:
     """The runs of one sweep: its name and description, and per run the policies' times,
     the key that matches it with another sweep's run of the same scenario (`start_key`) and
-    the seed of its initial poses (both ``None`` without a scenario.yaml). ``lent_by`` names
-    the sweep that lent the controllers ``lent_names``; ``lent`` counts the runs that
-    borrowed."""
+    the seed of its initial poses (both ``None`` without a scenario.yaml), the controllers it
+    ran itself (``ran``) and those of them that stopped before converging (``unconverged``).
+    ``lent_by`` names the sweep that lent the controllers ``lent_names``; ``lent`` counts the
+    runs that borrowed."""
 
     name: str
     description: str
     times: tuple[Mapping[str, float], ...]
     keys: tuple[str | None, ...]
     starts: tuple[int | None, ...]
+    ran: tuple[frozenset[str], ...]
+    unconverged: tuple[frozenset[str], ...]
     lent_by: str | None = None
     lent: int = 0
     lent_names: frozenset[str] = frozenset()
@@ -107,8 +111,11 @@ def _run_identity(run: Path) -> tuple[str | None, int | None]:
     return start_key(scenario), scenario.get("seed") if seed is None else seed
 
 
-def load_setting(directory: str | Path, target_count: int | None = None) -> Setting:
-    """The finished runs of the sweep in ``directory`` (its ``runs/*/results.json``).
+def load_setting(
+    directory: str | Path, target_count: int | None = None, converged_only: bool = False
+) -> Setting:
+    """The finished runs of the sweep in ``directory`` (its ``runs/*/results.json``); with
+    ``converged_only`` a controller that stopped before converging gives no time.
 
     Raises
     ------
@@ -120,18 +127,29 @@ def load_setting(directory: str | Path, target_count: int | None = None) -> Sett
     if not spec_path.is_file():
         raise FileNotFoundError(f"{d}: not a sweep directory (no sweep.yaml)")
     spec = yaml.safe_load(spec_path.read_text(encoding="utf-8")) or {}
-    times, identities = [], []
+    times, identities, ran, unconverged = [], [], [], []
     for path in sorted(d.glob("runs/*/results.json")):
         results = json.loads(path.read_text(encoding="utf-8"))
-        if results.get("status") == "complete":
-            times.append(policy_times(results, target_count))
-            identities.append(_run_identity(path.parent))
+        if results.get("status") != "complete":
+            continue
+        own = policy_times(results, target_count)
+        stopped = frozenset(
+            n for n, e in results.get("policies", {}).items() if e.get("converged") is False
+        )
+        if converged_only:
+            own = {n: t for n, t in own.items() if n not in stopped}
+        times.append(own)
+        identities.append(_run_identity(path.parent))
+        ran.append(frozenset(results.get("policies", {})))
+        unconverged.append(stopped)
     return Setting(
         name=str(spec.get("name") or d.name),
         description=" ".join(str(spec.get("description", "")).split()),
         times=tuple(times),
         keys=tuple(k for k, _ in identities),
         starts=tuple(seed for _, seed in identities),
+        ran=tuple(ran),
+        unconverged=tuple(unconverged),
     )
 
 
@@ -207,6 +225,11 @@ def summarize_setting(setting: Setting) -> dict[str, Any]:
     row["runs"] = len(setting.times)
     row["lent_by"], row["lent"] = setting.lent_by, setting.lent
     row["lent_names"] = setting.lent_names
+    names = sorted(set().union(*setting.ran), key=list(ALL_THREE_ORDER).index)
+    row["convergence"] = {
+        n: (sum(n in r for r in setting.ran), sum(n in u for u in setting.unconverged))
+        for n in names
+    }
     for key in QUANTITIES:
         values = values_of(setting, key)
         if values:
@@ -227,8 +250,9 @@ def _f(value: float | None, digits: int = 3) -> str:
     return "—" if value is None else f"{value:.{digits}f}"
 
 
-def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
-    """evidence.md: one table per quantity, settings as rows, and the order frequencies."""
+def render_markdown(rows: Sequence[Mapping[str, Any]], converged_only: bool = False) -> str:
+    """evidence.md: one table per quantity, settings as rows, the order frequencies and how
+    many runs of each controller converged."""
     out = [
         "# Table II against many starts",
         "",
@@ -237,6 +261,8 @@ def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
         "Times: owner-rule mean time to one of the targets of the largest count.",
         "",
     ]
+    if converged_only:
+        out += ["Converged runs only: a controller stopped at max_steps gives no time.", ""]
     for key, (label, _) in QUANTITIES.items():
         out += [
             f"## {label} (published {PUBLISHED[key]:.4f})",
@@ -269,6 +295,16 @@ def render_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
                 f"| {row['setting']} | {row['n']} | {100 * row['paper_order']:.0f}% | "
                 f"{100 * row['temporal_fastest']:.0f}% |"
             )
+    out += [
+        "",
+        "## Convergence (every robot within the tolerance of its centroid before max_steps)",
+        "",
+        "| setting | controller | runs | converged | stopped at max_steps |",
+        "|---|---|---|---|---|",
+    ]
+    for row in rows:
+        for name, (count, stopped) in row["convergence"].items():
+            out.append(f"| {row['setting']} | {name} | {count} | {count - stopped} | {stopped} |")
     out += ["", "Settings:", ""]
     for row in rows:
         line = f"- `{row['setting']}`: {row['description']}"
@@ -354,19 +390,21 @@ def write_evidence(
     out: str | Path,
     target_count: int | None = None,
     lender: str | Path | None = None,
+    converged_only: bool = False,
 ) -> list[Path]:
     """Read every sweep of ``directories`` and write evidence.md, evidence.csv and
     evidence.png into ``out`` (created); with ``lender`` (a sweep directory), runs lacking
-    the Lloyd or temporal controller borrow them from it (`lend_controllers`)."""
-    settings = [load_setting(d, target_count) for d in directories]
+    the Lloyd or temporal controller borrow them from it (`lend_controllers`); with
+    ``converged_only``, see `load_setting`."""
+    settings = [load_setting(d, target_count, converged_only) for d in directories]
     if lender is not None:
-        lending = load_setting(lender, target_count)
+        lending = load_setting(lender, target_count, converged_only)
         settings = [lend_controllers(s, lending) for s in settings]
     rows = [summarize_setting(s) for s in settings]
     o = Path(out)
     o.mkdir(parents=True, exist_ok=True)
     paths = [
-        atomic_write_text(o / "evidence.md", render_markdown(rows)),
+        atomic_write_text(o / "evidence.md", render_markdown(rows, converged_only)),
         atomic_write_text(o / "evidence.csv", render_csv(rows)),
     ]
     plot_evidence(o / "evidence.png", settings)
