@@ -362,8 +362,12 @@ def plot_evidence(
             ax.scatter(
                 data[i], i + rng.uniform(-0.15, 0.15, len(data[i])), s=8, alpha=0.5, color="#4c72b0"
             )
-        marked = [(v, i) for i in shown for v in values_of(settings[i], key, mark_start)]
-        if mark_start is not None and marked:
+        marked = (
+            []
+            if mark_start is None
+            else [(v, i) for i in shown for v in values_of(settings[i], key, mark_start)]
+        )
+        if marked:
             xs, ys = zip(*marked, strict=True)
             ax.scatter(
                 xs,
