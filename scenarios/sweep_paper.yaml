@@ -4,9 +4,9 @@
 #   robotarium-sim sweep scenarios/sweep_paper.yaml                 # local cluster, all cores
 #   robotarium-sim sweep scenarios/sweep_paper.yaml --scheduler tcp://host:8786
 #
-# Ideal single-integrator runs by default, so the 50 runs finish in minutes. For the PyBullet
-# testbed (robot bodies, barrier certificate) set `backend.kind: pybullet` below (or
-# `kinematic` for its exact-unicycle twin); expect tens of minutes per run at full resolution.
+# Ideal single-integrator runs by default (about a minute of runs per variant here). For the
+# PyBullet testbed (robot bodies, barrier certificate) set `backend.kind: pybullet` below (or
+# `kinematic` for its exact-unicycle twin); about 3 minutes per variant at full resolution.
 name: sweep_paper
 description: >-
   Lloyd, temporal-cost and power-diagram controllers from 50 seeded initial poses; the paper's
