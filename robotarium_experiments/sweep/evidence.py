@@ -108,7 +108,7 @@ def _run_identity(run: Path) -> tuple[str | None, int | None]:
         return None, None
     scenario = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
     seed = ((scenario.get("robots") or {}).get("initial") or {}).get("seed")
-    return start_key(scenario), scenario.get("seed") if seed is None else seed
+    return start_key(scenario), seed
 
 
 def load_setting(
@@ -159,8 +159,8 @@ def lend_controllers(setting: Setting, lender: Setting) -> Setting:
     by_key = {k: t for k, t in zip(lender.keys, lender.times, strict=True) if k is not None}
     times, lent, names = [], 0, set()
     for key, own in zip(setting.keys, setting.times, strict=True):
-        found = by_key.get(key) if key is not None else None
-        missing = [n for n in LENDABLE if n not in own and found is not None and n in found]
+        found = by_key.get(key, {})  # a run without a key matches nothing
+        missing = [n for n in LENDABLE if n not in own and n in found]
         if missing:
             own = {**own, **{n: found[n] for n in missing}}
             lent += 1
@@ -225,10 +225,10 @@ def summarize_setting(setting: Setting) -> dict[str, Any]:
     row["runs"] = len(setting.times)
     row["lent_by"], row["lent"] = setting.lent_by, setting.lent
     row["lent_names"] = setting.lent_names
-    names = sorted(set().union(*setting.ran), key=list(ALL_THREE_ORDER).index)
     row["convergence"] = {
         n: (sum(n in r for r in setting.ran), sum(n in u for u in setting.unconverged))
-        for n in names
+        for n in ALL_THREE_ORDER
+        if any(n in r for r in setting.ran)
     }
     for key in QUANTITIES:
         values = values_of(setting, key)
