@@ -70,7 +70,8 @@ PUBLISHED_SPEED_SCALE = 1.52
 #: cached grid partitioner (keyed by density identity) is reused across settings.
 PAPER_DENSITIES = {reading: paper_density(reading) for reading in SIGMA_READINGS}
 
-#: Density (23) as printed (Sigma = 0.3 I a covariance): the default of `CoverageSettings` and `paper_setting`.
+#: Density (23) as printed (Sigma = 0.3 I a covariance): the default of `CoverageSettings`
+#: and of `paper_setting`.
 PAPER_DENSITY = PAPER_DENSITIES["covariance"]
 
 #: Positions up to this far outside the domain (m) are clipped into it before the cells are
